@@ -1,0 +1,19 @@
+"""The SymPy derivation of the wing–thorax equations of motion.
+
+``python -m flapsim.derive`` (``make derive``) writes the CasADi functions into ``generated/``.
+This ``__init__`` imports no SymPy, so that flapsim can check the generated code is current
+without paying for the import.
+"""
+
+import hashlib
+from pathlib import Path
+
+DERIVE_DIR = Path(__file__).resolve().parent
+
+
+def derivation_hash() -> str:
+    """sha256 of the derivation's sources: what the generated code was derived from."""
+    digest = hashlib.sha256()
+    for path in sorted(DERIVE_DIR.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()

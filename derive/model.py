@@ -1,0 +1,183 @@
+"""The wing–thorax system: kinetic energy, potential energy and virtual work, written once.
+
+Paper (Cote, Weston & Jankauski 2022) eqs. 1–17, with the corrections in
+``shared/paper-notes.md``.  Coordinates are the thorax displacement ``x`` and the modal
+coordinates ``q_k`` of each wing's deformation ``W(y, t) = Σ phi_k(y) q_k(t)``; the wing's rigid
+rotation is ``theta = x / Γ``.  Both wings move symmetrically, so each wing term counts twice.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .lagrange import EquationsOfMotion, lagrange_equations, lagrange_residual, truncate
+from .spanwise import SpanIntegrator, SpanQuadrature, mode_symbols, y
+
+N_WINGS = 2
+
+INERTIA_OPTIONS = ("exact", "first_order")
+DRAG_OPTIONS = ("linearised", "quadrature")
+THORAX_DRAG_OPTIONS = ("rigid", "full")
+
+
+@dataclass(frozen=True)
+class Assumptions:
+    """The model's named assumptions.
+
+    Parameters
+    ----------
+    n_modes : int
+        Wing modes kept, 0 for rigid wings.
+    inertia : {"exact", "first_order"}
+        ``"first_order"`` truncates the conservative part of every equation at first order in
+        the wing deformation, as the paper's eqs. 13–14 do; ``"exact"`` keeps it whole.
+    drag : {"linearised", "quadrature"}
+        ``"linearised"``: ``v|v|`` expanded to first order in Ẇ, ``y²θ̇|θ̇| + 2|θ̇|yẆ``
+        (eq. 15 with the sign fixed), integrated in closed form.  ``"quadrature"``: the whole
+        ``v|v|`` by Gauss quadrature along the span.
+    thorax_drag : {"rigid", "full"}
+        ``"rigid"``: the thorax feels only the drag of the rigid rotation (eq. 16).
+        ``"full"``: the whole drag, deformation included.
+    n_quadrature : int
+        Gauss nodes along the span for ``drag="quadrature"``.
+    """
+
+    n_modes: int
+    inertia: str = "exact"
+    drag: str = "quadrature"
+    thorax_drag: str = "full"
+    n_quadrature: int = 24
+
+    def __post_init__(self):
+        if not (isinstance(self.n_modes, int) and self.n_modes >= 0):
+            raise ValueError(f"n_modes = {self.n_modes!r}: expected an integer >= 0")
+        for name, options in (("inertia", INERTIA_OPTIONS), ("drag", DRAG_OPTIONS),
+                              ("thorax_drag", THORAX_DRAG_OPTIONS)):
+            if getattr(self, name) not in options:
+                raise ValueError(f"{name} = {getattr(self, name)!r}: expected one of {options}")
+        if self.drag == "linearised" and self.thorax_drag == "full" and self.n_modes > 0:
+            # paper-notes item 6: the linearised drag's quadratic form is then indefinite
+            raise ValueError("drag='linearised' with thorax_drag='full' makes the drag "
+                             "non-dissipative (paper-notes item 6); use thorax_drag='rigid'")
+
+
+FORMULATIONS = {
+    "paper": dict(inertia="first_order", drag="linearised", thorax_drag="rigid"),
+    "exact": dict(inertia="exact", drag="quadrature", thorax_drag="full"),
+}
+
+
+def assumptions_for(formulation: str, n_modes: int) -> Assumptions:
+    """The assumptions of a named formulation (``"paper"`` or ``"exact"``)."""
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation = {formulation!r}: expected one of {tuple(FORMULATIONS)}")
+    return Assumptions(n_modes=n_modes, **FORMULATIONS[formulation])
+
+
+def signed_square(v):
+    return v * sp.Abs(v)
+
+
+@dataclass(frozen=True)
+class WingThorax:
+    """The derived system: equations of motion plus the energies and powers flapsim reports."""
+
+    assumptions: Assumptions
+    equations: EquationsOfMotion
+    parameters: list[sp.Symbol]
+    coefficients: dict
+    muscle_force: sp.Symbol
+    kinetic_energy: sp.Expr
+    thorax_potential_energy: sp.Expr
+    wing_potential_energy: sp.Expr
+    drag_power: sp.Expr
+    truncation_power: sp.Expr
+    aero_force: sp.Expr
+
+
+def derive(assumptions: Assumptions) -> WingThorax:
+    """Derive the wing–thorax equations of motion under ``assumptions``."""
+    n = assumptions.n_modes
+    sym = sp.Symbol
+    thorax_mass, thorax_stiffness = sym("thorax_mass"), sym("thorax_stiffness")
+    transmission_ratio = sym("transmission_ratio")
+    drag_coefficient, fluid_density = sym("drag_coefficient"), sym("fluid_density")
+    omega = [sym(f"omega{k + 1}") for k in range(n)]  # rad/s, clamped-wing frequencies
+    muscle_force = sym("muscle_force")
+
+    x, v_x, a_x, dx = sym("x"), sym("v_x"), sym("a_x"), sym("delta_x")
+    q = [sym(f"q{k + 1}") for k in range(n)]
+    v_q = [sym(f"v_q{k + 1}") for k in range(n)]
+    a_q = [sym(f"a_q{k + 1}") for k in range(n)]
+    dq = [sym(f"delta_q{k + 1}") for k in range(n)]
+
+    phi = mode_symbols(n)
+    theta_rate = v_x / transmission_ratio           # eq. 1
+    deflection = sum((p * qk for p, qk in zip(phi, q)), sp.Integer(0))        # eq. 4
+    deflection_rate = sum((p * vk for p, vk in zip(phi, v_q)), sp.Integer(0))
+    tangential = -deflection * theta_rate           # eq. 3
+    normal = y * theta_rate + deflection_rate
+
+    mass = SpanIntegrator(n)
+    # eqs. 6, 8: T = ½ m ẋ² + Σ_wings ½ ∫ v·v dm  (the ½ eq. 10 drops, paper-notes item 1)
+    kinetic = (thorax_mass * v_x**2 / 2
+               + N_WINGS * mass.integrate((tangential**2 + normal**2) / 2, "mass"))
+    # eqs. 7, 12: modal strain energy of mass-normalised modes is ½ ω_k² q_k² per wing
+    thorax_potential = thorax_stiffness * x**2 / 2
+    wing_potential = N_WINGS * sum((w**2 * qk**2 / 2 for w, qk in zip(omega, q)), sp.Integer(0))
+
+    drag_per_area = drag_law(assumptions, normal, theta_rate, deflection_rate,
+                             fluid_density * drag_coefficient)
+    # virtual displacement of a wing point normal to the wing: y δθ + δW
+    virtual_normal = y * dx / transmission_ratio + sum(
+        (p * d for p, d in zip(phi, dq)), sp.Integer(0))
+    if assumptions.drag == "linearised":
+        area = SpanIntegrator(n)
+        integrate_area = lambda e: area.integrate(e, "area")  # noqa: E731
+    else:
+        area = SpanQuadrature(n, assumptions.n_quadrature)
+        integrate_area = lambda e: area.integrate(e, phi)  # noqa: E731
+    drag_work = N_WINGS * integrate_area(drag_per_area * virtual_normal)
+    virtual_work = muscle_force * dx + drag_work
+
+    coordinates, speeds, accels, variations = [x, *q], [v_x, *v_q], [a_x, *a_q], [dx, *dq]
+    order = 1 if assumptions.inertia == "first_order" else None
+    equations = lagrange_equations(kinetic, thorax_potential + wing_potential, virtual_work,
+                                   coordinates, speeds, accels, variations,
+                                   truncate_in=[*q, *v_q, *a_q], order=order)
+    drag_forces = [sp.diff(drag_work, d) for d in variations]
+    if assumptions.thorax_drag == "rigid":
+        rigid = {vk: 0 for vk in v_q}
+        equations.generalised_forces[0] = (muscle_force
+                                           + sp.expand(drag_forces[0]).xreplace(rigid))
+        drag_forces[0] = equations.generalised_forces[0] - muscle_force
+
+    # the power of the terms the truncation drops, so that the energy balance closes:
+    # d/dt(T + U) = F ẋ + P_drag + P_truncation on every solution
+    full = lagrange_residual(kinetic, thorax_potential + wing_potential, coordinates, speeds,
+                             accels)
+    truncation_power = sp.expand(sum(
+        (v * (f - r) for v, f, r in zip(speeds, full, equations.residual)), sp.Integer(0)))
+    drag_power = sum((v * f for v, f in zip(speeds, drag_forces)), sp.Integer(0))
+    aero_force = N_WINGS * integrate_area(drag_per_area)
+
+    coefficients = {**mass.used, **area.used}
+    parameters = [thorax_mass, thorax_stiffness, transmission_ratio, drag_coefficient,
+                  fluid_density, *omega, *(c.symbol for c in coefficients.values())]
+    return WingThorax(assumptions, equations, parameters, coefficients, muscle_force, kinetic,
+                      thorax_potential, wing_potential, drag_power, truncation_power, aero_force)
+
+
+def drag_law(assumptions, normal_velocity, theta_rate, deflection_rate, rho_cd):
+    """Quadratic drag per unit area, ``−½ ρ C_D v|v|``, normal to the wing (eq. 15)."""
+    if assumptions.drag == "quadrature":
+        return -rho_cd * signed_square(normal_velocity) / 2
+    # first order in Ẇ; |yθ̇| = y|θ̇| since y >= 0 on the span (paper-notes items 2, 3)
+    return -rho_cd * (y**2 * signed_square(theta_rate)
+                      + 2 * y * sp.Abs(theta_rate) * deflection_rate) / 2
+
+
+__all__ = ["Assumptions", "FORMULATIONS", "WingThorax", "assumptions_for", "derive",
+           "drag_law", "truncate"]

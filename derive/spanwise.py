@@ -1,0 +1,111 @@
+"""Spanwise integrals as symbolic coefficients.
+
+The wing's kinetic energy and the drag's virtual work are integrals along the span of
+polynomials in the span coordinate ``y`` and the mode values ``phi_k(y)``.  Their values depend
+on the wing (its modes, its width), which the derivation does not know.  Each monomial
+``y**a * phi_k * phi_r ...`` integrated over a measure becomes one named coefficient symbol,
+filled in numerically at run time by :mod:`flapsim.wing`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+y = sp.Symbol("y", positive=True)  # span coordinate, root at y = 0
+
+
+def mode_symbols(n_modes: int) -> list[sp.Symbol]:
+    """Symbols standing for the mode values ``phi_k(y)`` at a point of the span."""
+    return [sp.Symbol(f"phi{k + 1}") for k in range(n_modes)]
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """One spanwise integral ``∫ y**y_power * prod(phi_k for k in modes) d(measure)``.
+
+    ``measure`` is ``"mass"`` (dm, so values carry kg) or ``"area"`` (dS, m²).  ``modes`` are
+    0-based indices.  Quadrature coefficients (``measure="node"``) are the node position, the
+    area weight, or a mode value at Gauss node ``node``.
+    """
+
+    name: str
+    measure: str
+    y_power: int = 0
+    modes: tuple[int, ...] = ()
+    node: int = -1
+
+    @property
+    def symbol(self) -> sp.Symbol:
+        return sp.Symbol(self.name)
+
+
+def coefficient(measure: str, y_power: int, modes: tuple[int, ...]) -> Coefficient:
+    modes = tuple(sorted(modes))
+    name = f"{measure}_y{y_power}" + "".join(f"_phi{k + 1}" for k in modes)
+    return Coefficient(name=name, measure=measure, y_power=y_power, modes=modes)
+
+
+class SpanIntegrator:
+    """Integrates polynomials in ``y`` and ``phi_k`` along the span, symbolically.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of wing modes.
+    mass_normalised : bool
+        Replace ``∫ phi_k phi_r dm`` by the Kronecker delta (the modes are mass-normalised,
+        paper eq. 5) instead of keeping it as a coefficient.
+    """
+
+    def __init__(self, n_modes: int, *, mass_normalised: bool = True):
+        self.phi = mode_symbols(n_modes)
+        self.mass_normalised = mass_normalised
+        self.used: dict[str, Coefficient] = {}
+
+    def integrate(self, integrand: sp.Expr, measure: str) -> sp.Expr:
+        """``∫ integrand d(measure)``; factors free of ``y`` and ``phi`` are constants."""
+        poly = sp.Poly(sp.expand(integrand), y, *self.phi)
+        total = sp.Integer(0)
+        for powers, factor in poly.terms():
+            y_power, mode_powers = powers[0], powers[1:]
+            modes = tuple(k for k, n in enumerate(mode_powers) for _ in range(n))
+            total += factor * self._integral(measure, y_power, modes)
+        return total
+
+    def _integral(self, measure: str, y_power: int, modes: tuple[int, ...]) -> sp.Expr:
+        if self.mass_normalised and measure == "mass" and y_power == 0 and len(modes) == 2:
+            return sp.Integer(1) if modes[0] == modes[1] else sp.Integer(0)
+        c = coefficient(measure, y_power, modes)
+        self.used[c.name] = c
+        return c.symbol
+
+
+class SpanQuadrature:
+    """Gauss quadrature along the span, for integrands that are not polynomial (``v|v|``).
+
+    ``∫ g(y, phi(y)) dS ≈ Σ_g W_g g(y_g, phi(y_g))``.  Node positions ``y_g``, area weights
+    ``W_g`` and mode values ``phi_k(y_g)`` are coefficients filled in at run time.
+    """
+
+    def __init__(self, n_modes: int, n_nodes: int):
+        self.n_modes = n_modes
+        self.n_nodes = n_nodes
+        self.used: dict[str, Coefficient] = {}
+
+    def _node(self, kind: str, g: int, mode: int = -1) -> sp.Symbol:
+        name = f"node{g + 1}_{kind}" if mode < 0 else f"node{g + 1}_phi{mode + 1}"
+        modes = () if mode < 0 else (mode,)
+        c = Coefficient(name=name, measure=f"node_{kind}", modes=modes, node=g)
+        self.used[name] = c
+        return c.symbol
+
+    def integrate(self, integrand, phi: list[sp.Symbol]) -> sp.Expr:
+        """``∫ integrand dS`` where ``integrand`` is an expression in ``y`` and ``phi``."""
+        total = sp.Integer(0)
+        for g in range(self.n_nodes):
+            at_node = {y: self._node("y", g)}
+            at_node.update({phi[k]: self._node("phi", g, k) for k in range(self.n_modes)})
+            total += self._node("weight", g) * integrand.xreplace(at_node)
+        return total

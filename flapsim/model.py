@@ -1,0 +1,195 @@
+"""The generated equations of motion, loaded and bound to parameters.
+
+A :class:`Model` is one formulation with a number of wing modes.  It fills the generated
+functions' parameter vector from :class:`~flapsim.parameters.Parameters` and the wing's modes,
+so a parameter sweep never re-derives anything.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .parameters import Parameters
+from .wing import WingModes, beam_for_mass, tune_youngs_modulus, wing_modes
+
+FORMULATIONS = ("paper", "exact")
+MAX_MODES = 4
+PLACEHOLDER_MODULUS = 1e10  # Pa; only its ratio to the tuned value matters
+
+
+class StaleGeneratedCodeError(RuntimeError):
+    """The generated code was derived from other sources than the current ``derive/``."""
+
+
+def _check_formulation(formulation, n_modes):
+    if formulation not in FORMULATIONS:
+        raise ValueError(f"formulation = {formulation!r} is unknown; expected one of "
+                         f"{', '.join(FORMULATIONS)}")
+    if not isinstance(n_modes, (int, np.integer)) or isinstance(n_modes, bool) \
+            or not 0 <= n_modes <= MAX_MODES:
+        raise ValueError(f"n_modes = {n_modes!r} is out of range: expected an integer from 0 "
+                         f"to {MAX_MODES} (generated/ ships N = 0…{MAX_MODES}; for more, "
+                         f"raise MAX_MODES in derive/__main__.py and run `make derive`)")
+
+
+def load_generated(formulation: str, n_modes: int):
+    """Import ``generated/<formulation>_modes<N>.py``, checking it is current."""
+    from .derive import derivation_hash  # imports no SymPy
+
+    _check_formulation(formulation, n_modes)
+    module = importlib.import_module(f"flapsim.generated.{formulation}_modes{n_modes}")
+    current = derivation_hash()
+    if module.DERIVATION_HASH != current:
+        raise StaleGeneratedCodeError(
+            f"generated/{formulation}_modes{n_modes}.py was derived from other sources "
+            f"(hash {module.DERIVATION_HASH[:12]}) than the current derive/ "
+            f"({current[:12]}): run `make derive`")
+    return module
+
+
+@functools.lru_cache(maxsize=64)
+def _wing(wing_mass, wing_length, wing_width, wing_thickness, wing_frequency, youngs_modulus,
+          n_modes, n_elements) -> WingModes:
+    beam = beam_for_mass(length=wing_length, width=wing_width, thickness=wing_thickness,
+                         mass=wing_mass, youngs_modulus=youngs_modulus or PLACEHOLDER_MODULUS)
+    if youngs_modulus is None:
+        beam = tune_youngs_modulus(beam, first_frequency=wing_frequency, n_elements=n_elements)
+    # rigid wings still need the spanwise integrals of y; one mode costs nothing
+    return wing_modes(beam, n_modes=max(n_modes, 1), n_elements=n_elements)
+
+
+def wing_for(params: Parameters, *, n_modes: int, n_elements: int = 100) -> WingModes:
+    """The wing's modes for ``params`` (cached): uniform beam, E tuned to ``wing_frequency``
+    unless ``youngs_modulus`` is given."""
+    return _wing(params.wing_mass, params.wing_length, params.wing_width, params.wing_thickness,
+                 params.wing_frequency, params.youngs_modulus, n_modes, n_elements)
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Equations of motion ``M(q) q̈ = f(q, q̇, F)`` of one formulation and mode count.
+
+    Use :func:`model` to get one.  The state is ``z = (q, q̇)`` with ``q = (x, q_1, …)``:
+    the thorax displacement x (m) and the modal coordinates q_k (m kg^½).
+
+    Attributes
+    ----------
+    formulation : str
+        ``"paper"`` or ``"exact"`` (see ``shared/paper-notes.md``).
+    n_modes : int
+        Wing modes kept; 0 means rigid wings.
+    n_elements : int
+        Finite elements of the wing model.
+    """
+
+    formulation: str
+    n_modes: int
+    n_elements: int
+    generated: object
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.n_modes + 1
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n_coordinates
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        return self.generated.PARAMETERS
+
+    @functools.cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        return self.generated.build()
+
+    @functools.cached_property
+    def ode(self) -> ca.Function:
+        """``ż = ode(z, F, p)`` in SI (s⁻¹ times the state's units); the solve is CasADi's."""
+        n = self.n_coordinates
+        z = ca.SX.sym("z", 2 * n)
+        force = ca.SX.sym("muscle_force")
+        p = ca.SX.sym("p", len(self.parameter_names))
+        mass_matrix, forcing = self.functions["dynamics"](z[:n], z[n:], force, p)
+        rate = ca.vertcat(z[n:], ca.solve(mass_matrix, forcing))
+        return ca.Function("ode", [z, force, p], [rate], ["z", "muscle_force", "p"], ["rate"])
+
+    def wing(self, params: Parameters) -> WingModes:
+        """The wing's modes for ``params``."""
+        return wing_for(params, n_modes=self.n_modes, n_elements=self.n_elements)
+
+    def parameter_vector(self, params: Parameters) -> np.ndarray:
+        """The generated functions' ``p`` for ``params``, in SI units."""
+        wing = self.wing(params)
+        weights = {}
+        values = []
+        for name in self.parameter_names:
+            if name in self.generated.COEFFICIENTS:
+                values.append(self._coefficient(wing, name, weights))
+            elif name.startswith("omega"):
+                values.append(wing.frequencies[int(name[5:]) - 1])
+            else:
+                values.append(getattr(params, name))
+        return np.array(values, dtype=float)
+
+    def _coefficient(self, wing: WingModes, name: str, cache: dict) -> float:
+        measure, y_power, modes, node = self.generated.COEFFICIENTS[name]
+        if measure in ("mass", "area"):
+            return wing.integral(y_power=y_power, modes=modes, measure=measure)
+        if "quadrature" not in cache:
+            cache["quadrature"] = wing.quadrature(self.generated.ASSUMPTIONS["n_quadrature"])
+        nodes, weights, shapes = cache["quadrature"]
+        if measure == "node_y":
+            return nodes[node]
+        if measure == "node_weight":
+            return weights[node]
+        return shapes[modes[0], node]
+
+    def tip_deflection(self, params: Parameters) -> np.ndarray:
+        """``φ_k(L)`` (kg^-½): the wingtip deflection W(L) per modal coordinate."""
+        return np.asarray(self.wing(params).tip_deflection_per_modal_coordinate())[:self.n_modes]
+
+    def natural_frequencies(self, params: Parameters) -> np.ndarray:
+        """Linear natural frequencies of the coupled system about rest (Hz), drag left out."""
+        n = self.n_coordinates
+        q = ca.SX.sym("q", n)
+        zero = ca.DM.zeros(n)
+        p = self.parameter_vector(params)
+        mass_matrix, forcing = self.functions["dynamics"](q, zero, 0, p)
+        stiffness = -ca.jacobian(forcing, q)
+        at_rest = ca.Function("linear", [q], [mass_matrix, stiffness])
+        m, k = (np.array(a) for a in at_rest(zero))
+        import scipy.linalg
+
+        eigenvalues = scipy.linalg.eigh(k, m, eigvals_only=True)
+        return np.sqrt(np.clip(eigenvalues, 0, None)) / (2 * np.pi)
+
+    def youngs_modulus(self, params: Parameters) -> float:
+        """Young's modulus of the wing used (Pa): tuned, or ``params.youngs_modulus``."""
+        return float(self.wing(params).beam.youngs_modulus)
+
+
+@functools.lru_cache(maxsize=None)
+def model(n_modes: int = 1, formulation: str = "paper", *, n_elements: int = 100) -> Model:
+    """The wing–thorax model with ``n_modes`` wing modes (0: rigid wings).
+
+    Parameters
+    ----------
+    n_modes : int
+        Wing modes kept, 0 to 4.
+    formulation : {"paper", "exact"}
+        ``"paper"`` reproduces the published numbers (truncated inertia, linearised drag);
+        ``"exact"`` keeps the whole kinetic energy and the drag ``−½ρC_D v|v|`` by quadrature.
+    n_elements : int
+        Hermite beam elements of the wing model.
+    """
+    if not isinstance(n_elements, (int, np.integer)) or n_elements < 1:
+        raise ValueError(f"n_elements = {n_elements!r} is out of range: expected an integer >= 1")
+    _check_formulation(formulation, n_modes)
+    return Model(formulation, int(n_modes), int(n_elements),
+                 load_generated(formulation, int(n_modes)))

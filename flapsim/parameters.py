@@ -1,0 +1,364 @@
+"""Model parameters of the flapping drive train.
+
+The model follows Cote, Weston & Jankauski (2022): a spring-mass thorax
+driven by a muscle force ``F0 sin(2 pi f t)``, a linear transmission
+``x = Gamma * theta`` and two flexible wings with quadratic drag.
+All values are in SI units; the defaults are the hawkmoth values of the
+paper's Table 1.
+
+Besides the :class:`Parameters` dataclass this module provides the helpers
+used by the command line (``--set NAME=VALUE``) and TOML parameter files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import numbers
+import tomllib
+from collections.abc import Iterable, Mapping
+from os import PathLike
+from pathlib import Path
+
+import tomli_w
+
+__all__ = [
+    "DESCRIPTIONS",
+    "ParameterError",
+    "Parameters",
+    "UNITS",
+    "apply_assignments",
+    "hawkmoth",
+    "parse_assignment",
+]
+
+# name -> (unit, one-line description); the single source for UNITS,
+# DESCRIPTIONS and the validation messages.
+_SPEC: dict[str, tuple[str, str]] = {
+    "wing_mass": ("kg", "mass of one wing, uniform along the span"),
+    "wing_length": ("m", "wing span L"),
+    "wing_width": ("m", "wing chord, constant along the span"),
+    "wing_thickness": ("m", "wing thickness"),
+    "wing_frequency": (
+        "Hz",
+        "first natural frequency of the isolated clamped wing; "
+        "sets the tuned Young's modulus",
+    ),
+    "youngs_modulus": (
+        "Pa",
+        "wing Young's modulus; when given, replaces the value tuned "
+        "to wing_frequency",
+    ),
+    "thorax_mass": ("kg", "thorax mass"),
+    "thorax_stiffness": ("N/m", "thorax spring stiffness"),
+    "transmission_ratio": ("m/rad", "transmission ratio Gamma in x = Gamma * theta"),
+    "force_amplitude": ("N", "muscle force amplitude F0"),
+    "frequency": ("Hz", "forcing frequency f"),
+    "drag_coefficient": ("1", "wing drag coefficient C_D"),
+    "fluid_density": ("kg/m^3", "density of the surrounding air"),
+}
+
+#: Unit of every parameter (SI; ``"1"`` means dimensionless).
+UNITS: dict[str, str] = {name: unit for name, (unit, _) in _SPEC.items()}
+#: One-line description of every parameter.
+DESCRIPTIONS: dict[str, str] = {name: doc for name, (_, doc) in _SPEC.items()}
+
+_OPTIONAL = {"youngs_modulus"}
+
+
+class ParameterError(ValueError):
+    """Invalid parameter name or value (the message says what and why)."""
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Parameters:
+    """Physical parameters of the thorax-transmission-wing model.
+
+    Construct with keywords only; every value is checked to be a finite
+    real number > 0 and stored as ``float``.
+
+    Parameters
+    ----------
+    wing_mass : float, default 50e-6
+        Mass of one wing, uniform along the span (kg).
+    wing_length : float, default 0.05
+        Wing span L (m).
+    wing_width : float, default 0.018
+        Wing chord, constant along the span (m).
+    wing_thickness : float, default 50e-6
+        Wing thickness (m).
+    wing_frequency : float, default 60.0
+        First natural frequency of the isolated clamped wing; sets the
+        tuned Young's modulus (Hz).
+    youngs_modulus : float or None, default None
+        Wing Young's modulus (Pa). When given, replaces the value tuned
+        to `wing_frequency`.
+    thorax_mass : float, default 0.7e-3
+        Thorax mass (kg).
+    thorax_stiffness : float, default 2850.0
+        Thorax spring stiffness (N/m).
+    transmission_ratio : float, default 0.8e-3
+        Transmission ratio Gamma in ``x = Gamma * theta`` (m/rad).
+    force_amplitude : float, default 1.5
+        Muscle force amplitude F0 (N).
+    frequency : float, default 25.0
+        Forcing frequency f (Hz).
+    drag_coefficient : float, default 3.0
+        Wing drag coefficient C_D (dimensionless).
+    fluid_density : float, default 1.25
+        Density of the surrounding air (kg/m^3).
+
+    Raises
+    ------
+    ParameterError
+        If a value is not a finite real number > 0.
+    """
+
+    wing_mass: float = 50e-6
+    wing_length: float = 0.05
+    wing_width: float = 0.018
+    wing_thickness: float = 50e-6
+    wing_frequency: float = 60.0
+    youngs_modulus: float | None = None
+    thorax_mass: float = 0.7e-3
+    thorax_stiffness: float = 2850.0
+    transmission_ratio: float = 0.8e-3
+    force_amplitude: float = 1.5
+    frequency: float = 25.0
+    drag_coefficient: float = 3.0
+    fluid_density: float = 1.25
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            name = field.name
+            value = getattr(self, name)
+            if value is None and name in _OPTIONAL:
+                continue
+            object.__setattr__(self, name, _checked(name, value))
+
+    # -- construction -----------------------------------------------------
+
+    @classmethod
+    def hawkmoth(cls) -> Parameters:
+        """Return the hawkmoth parameters of Table 1 (the defaults).
+
+        Returns
+        -------
+        Parameters
+            Default parameter set.
+        """
+        return cls()
+
+    def replace(self, **changes: float | None) -> Parameters:
+        """Return a validated copy with some values changed.
+
+        Parameters
+        ----------
+        **changes
+            New values by parameter name.
+
+        Returns
+        -------
+        Parameters
+            The modified copy; `self` is unchanged.
+
+        Raises
+        ------
+        ParameterError
+            On an unknown name or an invalid value.
+        """
+        _check_names(changes)
+        return dataclasses.replace(self, **changes)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, float | None]) -> Parameters:
+        """Build parameters from a mapping; missing names keep defaults.
+
+        Parameters
+        ----------
+        values : Mapping[str, float]
+            Values by parameter name.
+
+        Returns
+        -------
+        Parameters
+
+        Raises
+        ------
+        ParameterError
+            On an unknown name or an invalid value.
+        """
+        _check_names(values)
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, float]:
+        """Return the values as plain floats, by name in field order.
+
+        ``youngs_modulus`` is omitted when it is None.
+
+        Returns
+        -------
+        dict[str, float]
+        """
+        return {
+            name: float(value)
+            for name in _SPEC
+            if (value := getattr(self, name)) is not None
+        }
+
+    # -- TOML files -------------------------------------------------------
+
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> Parameters:
+        """Read parameters from a TOML file.
+
+        The file holds ``name = value`` pairs, either at top level or in a
+        ``[parameters]`` table. Names not given keep their defaults.
+
+        Parameters
+        ----------
+        path : str or path-like
+            TOML file to read.
+
+        Returns
+        -------
+        Parameters
+
+        Raises
+        ------
+        ParameterError
+            If the file is not valid TOML or holds an unknown name or an
+            invalid value; the message names the file.
+        """
+        try:
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+            if isinstance(data.get("parameters"), dict):
+                table = data.pop("parameters")
+                if data:
+                    raise ParameterError(
+                        "keys outside the [parameters] table: " + ", ".join(data)
+                    )
+                data = table
+            return cls.from_dict(data)
+        except (ParameterError, tomllib.TOMLDecodeError) as exc:
+            raise ParameterError(f"{path}: {exc}") from None
+
+    def save(self, path: str | PathLike[str]) -> None:
+        """Write the parameters to a flat TOML file readable by :meth:`load`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            File to (over)write.
+        """
+        header = "# flapsim parameters; all values in SI units\n"
+        Path(path).write_text(header + tomli_w.dumps(self.to_dict()), encoding="utf-8")
+
+    # -- derived quantities -----------------------------------------------
+
+    @property
+    def wing_moment_of_inertia(self) -> float:
+        """Moment of inertia of one wing about its root, m L^2 / 3 (kg m^2)."""
+        return self.wing_mass * self.wing_length**2 / 3
+
+    @property
+    def period(self) -> float:
+        """Forcing period 1 / f (s)."""
+        return 1.0 / self.frequency
+
+
+def hawkmoth() -> Parameters:
+    """Return the hawkmoth parameters of Table 1 (the defaults).
+
+    Returns
+    -------
+    Parameters
+    """
+    return Parameters.hawkmoth()
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """Parse a command-line ``NAME=VALUE`` assignment.
+
+    Parameters
+    ----------
+    text : str
+        For example ``"frequency=3e1"``.
+
+    Returns
+    -------
+    name : str
+        A known parameter name.
+    value : float
+        The parsed value (its range is checked when it is applied).
+
+    Raises
+    ------
+    ParameterError
+        If '=' is missing, the name is unknown or the value is not a number.
+    """
+    name, sep, raw = text.partition("=")
+    name, raw = name.strip(), raw.strip()
+    if not sep:
+        raise ParameterError(f"--set {text}: expected NAME=VALUE")
+    try:
+        _check_names([name])
+    except ParameterError as exc:
+        raise ParameterError(f"--set {text}: {exc}") from None
+    try:
+        return name, float(raw)
+    except ValueError:
+        raise ParameterError(f"--set {text}: {raw!r} is not a number") from None
+
+
+def apply_assignments(params: Parameters, assignments: Iterable[str]) -> Parameters:
+    """Apply ``NAME=VALUE`` strings to `params`; later ones win.
+
+    Parameters
+    ----------
+    params : Parameters
+        Starting values.
+    assignments : iterable of str
+        Assignments as accepted by :func:`parse_assignment`.
+
+    Returns
+    -------
+    Parameters
+        Validated copy with the assignments applied.
+
+    Raises
+    ------
+    ParameterError
+        On a malformed assignment or an invalid value.
+    """
+    return params.replace(**dict(parse_assignment(a) for a in assignments))
+
+
+# -- helpers ----------------------------------------------------------------
+
+
+def _expected(name: str) -> str:
+    unit = UNITS[name] if UNITS[name] != "1" else "dimensionless"
+    prefix = "None or " if name in _OPTIONAL else ""
+    return f"expected {prefix}a finite number > 0 ({unit})"
+
+
+def _checked(name: str, value: object) -> float:
+    """Return `value` as float, or raise if it is not a finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} = {value!r} is not a number: {_expected(name)}")
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} = {value} is out of range: {_expected(name)}")
+    return float(value)
+
+
+def _check_names(names: Iterable[str]) -> None:
+    """Raise ParameterError for the first name that is not a parameter."""
+    for name in names:
+        if name not in _SPEC:
+            close = difflib.get_close_matches(str(name), _SPEC, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else "."
+            raise ParameterError(
+                f"unknown parameter {name!r}{hint} Known: {', '.join(_SPEC)}"
+            )

@@ -1,0 +1,523 @@
+"""Modal model of a flexible flapping wing (paper's Appendix A).
+
+The wing is an Euler–Bernoulli cantilever along the span ``y`` in ``[0, L]``,
+clamped at the root and bending out of plane.  It is discretised with Hermite
+cubic beam elements (deflection and slope at every node) on a uniform mesh.
+The clamped generalised eigenproblem ``K u = omega**2 M u`` gives the natural
+frequencies and the mass-normalised mode shapes used by the reduced-order wing
+model, together with the span integrals of those shapes.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from dataclasses import dataclass, replace
+from typing import Callable, Union
+
+import numpy as np
+import scipy.linalg
+
+#: A spanwise property: a constant, or a vectorised function of ``y`` (m).
+Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
+
+_UNITS = {
+    "length": "m",
+    "width": "m",
+    "thickness": "m",
+    "youngs_modulus": "Pa",
+    "density": "kg/m^3",
+    "mass": "kg",
+    "first_frequency": "Hz",
+}
+_PROFILES = ("width", "thickness", "youngs_modulus", "density")
+
+# Six Gauss points per element integrate the element matrices exactly for
+# constant properties (the mass integrand is degree 6, needing 4) and to high
+# order for smoothly varying ones (exact up to degree 11).
+_ELEMENT_GAUSS_POINTS = 6
+
+
+def _out_of_range(owner: str, name: str, value, expected: str) -> ValueError:
+    return ValueError(f"{owner}: {name} = {value} is out of range; expected {expected}")
+
+
+def _positive(owner: str, name: str, value) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number > 0."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        x = math.nan  # not a number: reported below with the offending value
+    if isinstance(value, bool) or not (math.isfinite(x) and x > 0):
+        raise _out_of_range(owner, name, value, f"a finite value > 0 ({_UNITS[name]})")
+    return x
+
+
+def _integer(owner: str, name: str, value, lo: int, hi: int | None = None) -> int:
+    """Return ``value`` as an int in ``[lo, hi]``, or raise."""
+    try:
+        n = None if isinstance(value, bool) else operator.index(value)
+    except TypeError:
+        n = None
+    if n is None or n < lo or (hi is not None and n > hi):
+        expected = f"an integer >= {lo}" if hi is None else f"an integer in [{lo}, {hi}]"
+        raise _out_of_range(owner, name, value, expected)
+    return n
+
+
+def _gauss_on_elements(length: float, n_elements: int, n_points: int):
+    """Gauss–Legendre points on every element of the uniform mesh.
+
+    Returns
+    -------
+    xi : ndarray, shape (n_points,)
+        Local element coordinates in ``[0, 1]`` (dimensionless).
+    y : ndarray, shape (n_elements, n_points)
+        Spanwise positions of the points (m).
+    dy : ndarray, shape (n_points,)
+        Quadrature weights (m), identical for every element.
+    """
+    x, w = np.polynomial.legendre.leggauss(n_points)
+    xi = 0.5 * (x + 1.0)
+    c = length / n_elements
+    y = c * (np.arange(n_elements)[:, None] + xi)
+    return xi, y, 0.5 * c * w
+
+
+def _hermite(xi, c: float) -> np.ndarray:
+    """Cubic Hermite shape functions for dofs (w_i, theta_i, w_j, theta_j).
+
+    ``xi`` is the local coordinate in ``[0, 1]`` and ``c`` the element length
+    (m); the result has shape ``xi.shape + (4,)``.
+    """
+    xi = np.asarray(xi, dtype=float)
+    xi2, xi3 = xi * xi, xi * xi * xi
+    return np.stack(
+        [1 - 3 * xi2 + 2 * xi3, c * (xi - 2 * xi2 + xi3), 3 * xi2 - 2 * xi3, c * (xi3 - xi2)],
+        axis=-1,
+    )
+
+
+def _hermite_curvature(xi, c: float) -> np.ndarray:
+    """Second derivatives d^2N/dy^2 of the shape functions (1/m^2 and 1/m)."""
+    xi = np.asarray(xi, dtype=float)
+    return np.stack([12 * xi - 6, c * (6 * xi - 4), 6 - 12 * xi, c * (6 * xi - 2)], axis=-1) / c**2
+
+
+@dataclass(frozen=True)
+class Beam:
+    """Euler–Bernoulli cantilever describing the wing along its span.
+
+    Every property except ``length`` is either a constant or a vectorised
+    function of the spanwise coordinate ``y`` (m), ``0 <= y <= length``.
+    Constants are validated on construction; functions are validated when
+    evaluated (at the quadrature points).
+
+    Parameters
+    ----------
+    length : float
+        Span ``L`` (m), finite and > 0.
+    width : float or callable
+        Chord-wise width ``w(y)`` (m), > 0.
+    thickness : float or callable
+        Thickness ``h(y)`` (m), > 0.
+    youngs_modulus : float or callable
+        Young's modulus ``E(y)`` (Pa), > 0.
+    density : float or callable
+        Material density ``rho(y)`` (kg/m^3), > 0.
+
+    Raises
+    ------
+    ValueError
+        If a constant is not a finite value > 0; the message names the field.
+    """
+
+    length: float
+    width: Profile
+    thickness: Profile
+    youngs_modulus: Profile
+    density: Profile
+
+    def __post_init__(self):
+        # Normalise constants to plain floats (frozen, hence object.__setattr__).
+        object.__setattr__(self, "length", _positive("wing beam", "length", self.length))
+        for name in _PROFILES:
+            value = getattr(self, name)
+            if not callable(value):
+                object.__setattr__(self, name, _positive("wing beam", name, value))
+
+    def evaluate(self, name: str, y) -> np.ndarray:
+        """Value of one property at the spanwise positions ``y`` (m).
+
+        Parameters
+        ----------
+        name : {"width", "thickness", "youngs_modulus", "density"}
+            Property to evaluate.
+        y : array_like
+            Spanwise positions (m).
+
+        Returns
+        -------
+        ndarray
+            Property values with the shape of ``y``, in the property's units
+            (m, m, Pa or kg/m^3).
+
+        Raises
+        ------
+        ValueError
+            If a function property returns a non-finite or non-positive value.
+        """
+        if name not in _PROFILES:
+            raise ValueError(f"wing beam: unknown property {name!r}; expected one of {_PROFILES}")
+        y = np.asarray(y, dtype=float)
+        value = getattr(self, name)
+        if not callable(value):
+            return np.full(y.shape, value)
+        out = np.broadcast_to(np.asarray(value(y), dtype=float), y.shape)
+        bad = ~(np.isfinite(out) & (out > 0))
+        if bad.any():
+            i = np.flatnonzero(bad)[0]
+            raise ValueError(
+                f"wing beam: {name}(y) = {out.flat[i]} at y = {y.flat[i]} m is out of range; "
+                f"expected a finite value > 0 ({_UNITS[name]})"
+            )
+        return out
+
+    def bending_stiffness(self, y) -> np.ndarray:
+        """Bending stiffness ``E I = E w h^3 / 12`` at ``y`` (m), in N m^2."""
+        h = self.evaluate("thickness", y)
+        return self.evaluate("youngs_modulus", y) * self.evaluate("width", y) * h**3 / 12.0
+
+    def mass_per_length(self, y) -> np.ndarray:
+        """Mass per unit span ``mu = rho w h`` at ``y`` (m), in kg/m."""
+        return self.evaluate("density", y) * self.evaluate("width", y) * self.evaluate("thickness", y)
+
+    def mass(self) -> float:
+        """Total mass ``integral of mu dy`` over the span (kg), by Gauss quadrature."""
+        _, y, dy = _gauss_on_elements(self.length, 100, 8)
+        return float(np.sum(self.mass_per_length(y) * dy))
+
+
+def beam_for_mass(*, length, width, thickness, mass, youngs_modulus) -> Beam:
+    """Beam of uniform density whose total mass equals ``mass``.
+
+    This is how the flapsim wing is specified: by its mass, span, width and
+    thickness.
+
+    Parameters
+    ----------
+    length : float
+        Span (m).
+    width, thickness : float or callable
+        Width and thickness (m), constants or functions of ``y`` (m).
+    mass : float
+        Total wing mass (kg), finite and > 0.
+    youngs_modulus : float or callable
+        Young's modulus (Pa).
+
+    Returns
+    -------
+    Beam
+        Beam with constant ``density = mass / volume`` (kg/m^3).
+    """
+    mass = _positive("wing beam", "mass", mass)
+    unit = Beam(length=length, width=width, thickness=thickness,
+                youngs_modulus=youngs_modulus, density=1.0)
+    # With rho = 1 kg/m^3 the beam's mass in kg equals its volume in m^3.
+    return replace(unit, density=mass / unit.mass())
+
+
+def _curvature_factors(beam: Beam, n_elements: int) -> np.ndarray:
+    """Rank-2 square roots ``G_e`` of the element stiffness, ``K_e = G_e^T G_e``.
+
+    The Hermite curvature is linear along an element, ``b(xi) = b0 + xi b1``,
+    so the Gauss sum of ``EI b b^T`` collapses to ``[b0 b1] S [b0 b1]^T`` with
+    the 2x2 quadrature moments ``S`` of ``EI [1 xi; xi xi^2] dy``; the Cholesky
+    factor ``S = T T^T`` gives ``G_e = T^T [b0 b1]^T`` (shape (n_elements, 2, 4),
+    units N^1/2 m^-1/2 for deflection dofs, N^1/2 m^1/2 for slopes).
+    """
+    xi, y, dy = _gauss_on_elements(beam.length, n_elements, _ELEMENT_GAUSS_POINTS)
+    c = beam.length / n_elements
+    b0 = _hermite_curvature(0.0, c)
+    b = np.stack([b0, _hermite_curvature(1.0, c) - b0])
+    p = np.stack([np.ones_like(xi), xi])
+    moments = np.einsum("eg,ag,bg->eab", beam.bending_stiffness(y) * dy, p, p)
+    return np.einsum("eab,ai->ebi", np.linalg.cholesky(moments), b)
+
+
+def _element_mass(beam: Beam, n_elements: int) -> np.ndarray:
+    """Element mass matrices ``sum_g mu N N^T dy``, shape (n_elements, 4, 4)."""
+    xi, y, dy = _gauss_on_elements(beam.length, n_elements, _ELEMENT_GAUSS_POINTS)
+    N = _hermite(xi, beam.length / n_elements)
+    return np.einsum("eg,gi,gj->eij", beam.mass_per_length(y) * dy, N, N)
+
+
+def element_matrices(beam: Beam, *, n_elements: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Hermite element stiffness and mass matrices on a uniform mesh.
+
+    Both are integrated by Gauss quadrature of the shape functions, so
+    spanwise-varying properties are handled; for constant properties they
+    equal the closed-form ``EI/c^3 [12 6c -12 6c; ...]`` and
+    ``mu c/420 [156 22c 54 -13c; ...]`` matrices.
+
+    Parameters
+    ----------
+    beam : Beam
+        The wing beam.
+    n_elements : int, optional
+        Number of elements (>= 1).
+
+    Returns
+    -------
+    stiffness : ndarray, shape (n_elements, 4, 4)
+        Element stiffness matrices for dofs (w_i, theta_i, w_j, theta_j),
+        in N/m, N and N m (deflection in m, slope in rad).
+    mass : ndarray, shape (n_elements, 4, 4)
+        Element mass matrices in kg, kg m and kg m^2.
+    """
+    n_elements = _integer("wing modes", "n_elements", n_elements, 1)
+    g = _curvature_factors(beam, n_elements)
+    return np.einsum("eki,ekj->eij", g, g), _element_mass(beam, n_elements)
+
+
+def _element_dofs(element) -> np.ndarray:
+    """Global dof indices (w_i, theta_i, w_j, theta_j) of the given elements."""
+    return 2 * np.asarray(element)[..., None] + np.arange(4)
+
+
+@dataclass(frozen=True, eq=False)
+class WingModes:
+    """Natural bending modes of a clamped wing beam.
+
+    Attributes
+    ----------
+    beam : Beam
+        The beam the modes belong to.
+    n_elements : int
+        Number of Hermite elements of the uniform mesh.
+    frequencies : ndarray, shape (n_modes,)
+        Natural angular frequencies ``omega_k`` (rad/s), ascending.
+    nodal_shapes : ndarray, shape (n_modes, 2 * (n_elements + 1))
+        Mass-normalised dof vectors (deflection in kg^-1/2, slope in
+        kg^-1/2 m^-1 per node, root first, clamped root dofs zero), with
+        positive tip deflection.  ``u_k^T M u_r = delta_kr``, i.e.
+        ``integral of phi_k phi_r dm = delta_kr``.
+    """
+
+    beam: Beam
+    n_elements: int
+    frequencies: np.ndarray
+    nodal_shapes: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        """Number of retained modes."""
+        return len(self.frequencies)
+
+    @property
+    def frequencies_hz(self) -> np.ndarray:
+        """Natural frequencies ``omega_k / (2 pi)`` (Hz), shape (n_modes,)."""
+        return self.frequencies / (2 * np.pi)
+
+    def _mode_index(self, k) -> int:
+        return _integer("wing modes", "mode index", k, 0, self.n_modes - 1)
+
+    def shape(self, y, k=None) -> np.ndarray:
+        """Mode shapes ``phi_k(y)`` (kg^-1/2).
+
+        Evaluated with the Hermite shape functions of the element containing
+        each ``y``.
+
+        Parameters
+        ----------
+        y : array_like
+            Spanwise positions (m) in ``[0, L]``.
+        k : int, optional
+            0-based mode index; all modes if omitted.
+
+        Returns
+        -------
+        ndarray
+            Shape ``np.shape(y)`` if ``k`` is given, else
+            ``(n_modes,) + np.shape(y)``.
+        """
+        y = np.asarray(y, dtype=float)
+        length = self.beam.length
+        # Tolerate round-off at the tip (e.g. y = L computed as a sum).
+        if not np.all((y >= 0) & (y <= length * (1 + 1e-12))):
+            outside = y[~((y >= 0) & (y <= length))]
+            raise ValueError(
+                f"wing modes: y = {outside.flat[0]} is out of range; "
+                f"expected positions in [0, {length}] (m)"
+            )
+        c = length / self.n_elements
+        element = np.minimum((y / c).astype(int), self.n_elements - 1)
+        N = _hermite(y / c - element, c)
+        phi = np.einsum("m...j,...j->m...", self.nodal_shapes[:, _element_dofs(element)], N)
+        return phi if k is None else phi[self._mode_index(k)]
+
+    def tip_deflection_per_modal_coordinate(self) -> np.ndarray:
+        """Tip deflection per unit modal coordinate, ``phi_k(L)`` (kg^-1/2), shape (n_modes,)."""
+        return self.nodal_shapes[:, -2].copy()
+
+    def integral(self, *, y_power: int = 0, modes: tuple[int, ...] = (), measure: str = "mass") -> float:
+        """Span integral ``integral of y^a prod_k phi_k(y) d(measure)`` over ``[0, L]``.
+
+        Gauss–Legendre quadrature on every element with enough points to be
+        exact for the polynomial integrand when the properties are constant.
+
+        Parameters
+        ----------
+        y_power : int, optional
+            Exponent ``a >= 0`` of ``y``.
+        modes : tuple of int, optional
+            0-based indices of the mode shapes in the product (repeats allowed).
+        measure : {"mass", "area"}, optional
+            ``dm = mu(y) dy`` (kg) or ``dS = w(y) dy`` (m^2).
+
+        Returns
+        -------
+        float
+            The integral, in m^a kg^(-len(modes)/2) times kg (mass) or m^2 (area).
+        """
+        a = _integer("wing modes", "y_power", y_power, 0)
+        ks = [self._mode_index(k) for k in modes]
+        if measure not in ("mass", "area"):
+            raise ValueError(f"wing modes: measure = {measure!r} is invalid; expected 'mass' or 'area'")
+        # Integrand degree a + 3 len(modes) per element; a margin covers
+        # linearly varying properties.
+        n_points = math.ceil((a + 3 * len(ks) + 2) / 2) + 2
+        xi, y, dy = _gauss_on_elements(self.beam.length, self.n_elements, n_points)
+        integrand = y**a * (self.beam.mass_per_length(y) if measure == "mass"
+                            else self.beam.evaluate("width", y))
+        if ks:
+            c = self.beam.length / self.n_elements
+            u = self.nodal_shapes[ks][:, _element_dofs(np.arange(self.n_elements))]
+            phi = np.einsum("mej,gj->meg", u, _hermite(xi, c))
+            integrand = integrand * np.prod(phi, axis=0)
+        return float(np.sum(integrand * dy))
+
+    def quadrature(self, n_points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gauss–Legendre quadrature over the span, weighted by the width.
+
+        Parameters
+        ----------
+        n_points : int
+            Number of Gauss points on ``[0, L]`` (>= 1).
+
+        Returns
+        -------
+        y : ndarray, shape (n_points,)
+            Gauss nodes (m).
+        area_weights : ndarray, shape (n_points,)
+            ``w(y_g) * gauss_weight`` (m^2), so ``sum(W * g(y)) ~ integral of g dS``.
+        phi : ndarray, shape (n_modes, n_points)
+            Mode shapes at the nodes (kg^-1/2).
+        """
+        n_points = _integer("wing modes", "n_points", n_points, 1)
+        x, w = np.polynomial.legendre.leggauss(n_points)
+        half = 0.5 * self.beam.length
+        y = half * (x + 1.0)
+        return y, self.beam.evaluate("width", y) * half * w, self.shape(y)
+
+
+def wing_modes(beam: Beam, *, n_modes: int, n_elements: int = 100) -> WingModes:
+    """Lowest natural bending modes of the clamped wing beam.
+
+    Parameters
+    ----------
+    beam : Beam
+        The wing beam.
+    n_modes : int
+        Number of modes to retain, ``1 <= n_modes <= 2 * n_elements``.
+    n_elements : int, optional
+        Number of Hermite elements (>= 1) of the uniform mesh.
+
+    Returns
+    -------
+    WingModes
+        Frequencies (rad/s) and mass-normalised shapes, positive at the tip.
+    """
+    if not isinstance(beam, Beam):
+        raise TypeError(f"wing modes: beam must be a Beam, got {type(beam).__name__}")
+    n_elements = _integer("wing modes", "n_elements", n_elements, 1)
+    n_modes = _integer("wing modes", "n_modes", n_modes, 1, 2 * n_elements)
+
+    # Solving K u = omega^2 M u directly is round-off limited: cond(K) grows
+    # like n_elements^4 (~3e10 at 100 elements) and the rounding of the
+    # assembled K moves omega_1 by ~1e-7 relative.  Instead use the square
+    # root K = G^T G (G maps the free dofs to weighted element curvatures; it
+    # is square and, thanks to the clamp, invertible) and M = R^T R.  With
+    # v = G u the problem becomes H v = omega^-2 v, H = (R G^-1)^T (R G^-1),
+    # whose largest eigenvalues (the lowest modes) eigh resolves to ~1e-15.
+    n_dof = 2 * (n_elements + 1)
+    dofs = _element_dofs(np.arange(n_elements))
+    mass = np.zeros((n_dof, n_dof))
+    np.add.at(mass, (dofs[:, :, None], dofs[:, None, :]), _element_mass(beam, n_elements))
+    # Element e owns rows 2e and 2e+1 of G.
+    rows = 2 * np.arange(n_elements)[:, None, None] + np.arange(2)[:, None]
+    curvature = np.zeros((2 * n_elements, n_dof))
+    curvature[rows, dofs[:, None, :]] = _curvature_factors(beam, n_elements)
+
+    # The clamp removes the root deflection and slope (dofs 0 and 1).
+    g_inv = scipy.linalg.inv(curvature[:, 2:])
+    x = scipy.linalg.cholesky(mass[2:, 2:]) @ g_inv
+    n_free = n_dof - 2
+    compliance, v = scipy.linalg.eigh(x.T @ x, subset_by_index=(n_free - n_modes, n_free - 1))
+    compliance, v = compliance[::-1], v[:, ::-1]
+    shapes = np.zeros((n_modes, n_dof))
+    shapes[:, 2:] = (g_inv @ v).T
+    shapes /= np.sqrt(np.einsum("mi,ij,mj->m", shapes, mass, shapes))[:, None]
+    shapes *= np.where(shapes[:, -2] < 0, -1.0, 1.0)[:, None]
+    shapes.setflags(write=False)
+    frequencies = 1.0 / np.sqrt(compliance)
+    frequencies.setflags(write=False)
+    return WingModes(beam=beam, n_elements=n_elements, frequencies=frequencies, nodal_shapes=shapes)
+
+
+def _scaled(profile: Profile, factor: float) -> Profile:
+    """``factor * profile``, keeping constants as floats."""
+    if callable(profile):
+        return lambda y: factor * np.asarray(profile(y), dtype=float)
+    return factor * profile
+
+
+def tune_youngs_modulus(beam: Beam, *, first_frequency: float, n_elements: int = 100) -> Beam:
+    """Scale Young's modulus so the first natural frequency hits a target.
+
+    ``E(y)`` is multiplied by a uniform factor ``s``; because the stiffness
+    matrix is linear in ``E``, frequencies scale with ``sqrt(s)`` and one
+    eigen-solve fixes ``s = (target / current)^2``.  A second solve verifies it.
+
+    Parameters
+    ----------
+    beam : Beam
+        The wing beam.
+    first_frequency : float
+        Target first natural frequency (Hz), finite and > 0.
+    n_elements : int, optional
+        Number of Hermite elements used for the solves.
+
+    Returns
+    -------
+    Beam
+        Copy of ``beam`` with the scaled Young's modulus (Pa).
+
+    Raises
+    ------
+    RuntimeError
+        If the verification solve misses the target by more than 1e-9 relative.
+    """
+    target = _positive("wing beam", "first_frequency", first_frequency)
+
+    def first(b: Beam) -> float:
+        return float(wing_modes(b, n_modes=1, n_elements=n_elements).frequencies_hz[0])
+
+    factor = (target / first(beam)) ** 2
+    tuned = replace(beam, youngs_modulus=_scaled(beam.youngs_modulus, factor))
+    achieved = first(tuned)
+    if abs(achieved / target - 1) > 1e-9:
+        raise RuntimeError(
+            f"wing beam: tuned first frequency {achieved} Hz misses the target {target} Hz"
+        )
+    return tuned

@@ -1,0 +1,180 @@
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from flapsim.parameters import (
+    DESCRIPTIONS,
+    UNITS,
+    ParameterError,
+    Parameters,
+    apply_assignments,
+    hawkmoth,
+    parse_assignment,
+)
+
+TABLE_1 = {
+    "wing_mass": 50e-6,
+    "wing_length": 0.05,
+    "wing_width": 0.018,
+    "wing_thickness": 50e-6,
+    "wing_frequency": 60.0,
+    "thorax_mass": 0.7e-3,
+    "thorax_stiffness": 2850.0,
+    "transmission_ratio": 0.8e-3,
+    "force_amplitude": 1.5,
+    "frequency": 25.0,
+    "drag_coefficient": 3.0,
+    "fluid_density": 1.25,
+}
+FIELDS = [f.name for f in dataclasses.fields(Parameters)]
+
+
+def test_defaults_are_table_1():
+    p = Parameters.hawkmoth()
+    assert p == Parameters() == hawkmoth()
+    assert p.youngs_modulus is None
+    assert p.to_dict() == TABLE_1
+
+
+def test_derived_quantities():
+    p = hawkmoth()
+    assert p.wing_moment_of_inertia == pytest.approx(4.1667e-8, rel=1e-4)
+    assert p.period == pytest.approx(0.04)
+
+
+def test_units_descriptions_and_docstring_cover_every_field():
+    assert list(UNITS) == list(DESCRIPTIONS) == FIELDS
+    assert UNITS["thorax_stiffness"] == "N/m"
+    for name in FIELDS:
+        assert f"{name} : float" in Parameters.__doc__
+        assert DESCRIPTIONS[name]
+
+
+def test_keyword_only_and_frozen():
+    with pytest.raises(TypeError):
+        Parameters(50e-6)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        hawkmoth().frequency = 1.0
+
+
+@pytest.mark.parametrize("name", FIELDS)
+@pytest.mark.parametrize("bad", [0, -1, math.nan, math.inf])
+def test_each_field_rejects_nonpositive_and_nonfinite(name, bad):
+    with pytest.raises(ParameterError) as info:
+        Parameters(**{name: bad})
+    msg = str(info.value)
+    assert f"{name} = {bad}" in msg
+    assert "finite number > 0" in msg
+    assert f"({UNITS[name]})" in msg or UNITS[name] == "1"
+
+
+def test_message_format_and_valueerror_subclass():
+    with pytest.raises(ValueError, match=r"^thorax_stiffness = -5 is out of range: "
+                       r"expected a finite number > 0 \(N/m\)$"):
+        Parameters(thorax_stiffness=-5)
+
+
+@pytest.mark.parametrize("bad", [True, "1.0", None, [1.0], np.bool_(True)])
+def test_rejects_non_numbers(bad):
+    with pytest.raises(ParameterError, match="frequency = .* is not a number"):
+        Parameters(frequency=bad)
+
+
+def test_accepts_ints_and_numpy_numbers_stored_as_float():
+    p = Parameters(frequency=np.float64(30.0), thorax_stiffness=3000,
+                   youngs_modulus=np.int64(7))
+    assert type(p.frequency) is float and p.frequency == 30.0
+    assert type(p.thorax_stiffness) is float
+    assert type(p.youngs_modulus) is float and p.youngs_modulus == 7.0
+
+
+def test_replace_validates_and_keeps_original():
+    p = hawkmoth()
+    q = p.replace(frequency=30, youngs_modulus=1e9)
+    assert (q.frequency, q.youngs_modulus) == (30.0, 1e9)
+    assert p.frequency == 25.0 and p.youngs_modulus is None
+    with pytest.raises(ParameterError, match="frequency = -2"):
+        p.replace(frequency=-2)
+
+
+def test_unknown_name_suggestion_in_replace_and_from_dict():
+    for call in (lambda: hawkmoth().replace(thorax_stifness=1.0),
+                 lambda: Parameters.from_dict({"thorax_stifness": 1.0})):
+        with pytest.raises(ParameterError) as info:
+            call()
+        msg = str(info.value)
+        assert "unknown parameter 'thorax_stifness'; did you mean 'thorax_stiffness'?" in msg
+        assert "Known: wing_mass, " in msg and "fluid_density" in msg
+
+
+def test_unknown_name_without_close_match():
+    with pytest.raises(ParameterError, match=r"unknown parameter 'zzz'\. Known: "):
+        Parameters.from_dict({"zzz": 1})
+
+
+def test_dict_round_trip_and_optional_youngs_modulus():
+    p = Parameters.from_dict({"frequency": 20, "youngs_modulus": 2e9})
+    assert p.to_dict()["youngs_modulus"] == 2e9
+    assert Parameters.from_dict(p.to_dict()) == p
+    assert "youngs_modulus" not in hawkmoth().to_dict()
+    assert all(type(v) is float for v in p.to_dict().values())
+
+
+@pytest.mark.parametrize("youngs", [None, 3.5e9])
+def test_toml_round_trip(tmp_path, youngs):
+    p = hawkmoth().replace(thorax_mass=1.1e-3, youngs_modulus=youngs)
+    path = tmp_path / "p.toml"
+    p.save(path)
+    text = path.read_text()
+    assert text.startswith("#") and "SI units" in text.splitlines()[0]
+    assert ("youngs_modulus" in text) == (youngs is not None)
+    assert Parameters.load(path) == p
+    assert Parameters.load(str(path)) == p
+
+
+def test_toml_accepts_parameters_table(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text("[parameters]\nfrequency = 30\nthorax_stiffness = 3.0e3\n")
+    assert Parameters.load(path) == hawkmoth().replace(frequency=30, thorax_stiffness=3000)
+
+
+@pytest.mark.parametrize("content, expected", [
+    ("thorax_stifness = 1.0\n", "did you mean 'thorax_stiffness'"),
+    ("[parameters]\nfrequncy = 1.0\n", "did you mean 'frequency'"),
+    ("frequency = -1.0\n", "frequency = -1.0 is out of range"),
+    ("frequency = \n", ""),
+])
+def test_toml_errors_name_the_file(tmp_path, content, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(content)
+    with pytest.raises(ParameterError) as info:
+        Parameters.load(path)
+    assert str(path) in str(info.value) and expected in str(info.value)
+
+
+def test_parse_assignment():
+    assert parse_assignment("frequency=3e1") == ("frequency", 30.0)
+    assert parse_assignment(" thorax_mass = 1.2E-3 ") == ("thorax_mass", 1.2e-3)
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("frequency", "--set frequency: expected NAME=VALUE"),
+    ("frequency=x", "--set frequency=x: 'x' is not a number"),
+    ("thorax_mass=abc", "--set thorax_mass=abc: 'abc' is not a number"),
+    ("nosuch=1", "--set nosuch=1: unknown parameter 'nosuch'"),
+    ("frequncy=1", "did you mean 'frequency'?"),
+])
+def test_parse_assignment_errors(text, expected):
+    with pytest.raises(ParameterError) as info:
+        parse_assignment(text)
+    assert expected in str(info.value)
+
+
+def test_apply_assignments():
+    p = apply_assignments(hawkmoth(), ["frequency=20", "thorax_mass=1e-3", "frequency=22"])
+    assert p == hawkmoth().replace(frequency=22, thorax_mass=1e-3)
+    assert apply_assignments(p, []) == p
+    with pytest.raises(ParameterError, match="frequency = -1.0 is out of range"):
+        apply_assignments(p, ["frequency=-1"])
