@@ -97,8 +97,17 @@ class Orbit:
     def force(self) -> SineForce:
         return SineForce.from_parameters(self.params)
 
-    def unknowns(self, scale) -> np.ndarray:
-        return (self.points / scale).ravel()
+    def metrics(self):
+        """The metrics of this wingbeat (:class:`flapsim.metrics.Metrics`, SI)."""
+        from .metrics import metrics
+
+        return metrics(self)
+
+    def waveforms(self, *, samples: int = 400):
+        """Time series over one period (:class:`flapsim.metrics.Waveforms`, SI)."""
+        from .metrics import waveforms
+
+        return waveforms(self, samples=samples)
 
 
 def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
@@ -162,9 +171,14 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
         w, residual, iterations = _continuation(solve, problem, force.amplitude)
         attempts.append(("continuation in force_amplitude", residual))
     if not residual <= tolerance and fallback:
-        start = _transient_start(model, params, mesh) / scale
-        w, residual, iterations = solve(start.ravel(), force.amplitude)
-        attempts.append(("start from a CVODES transient", residual))
+        try:
+            start = _transient_start(model, params, mesh) / scale
+        except RuntimeError as error:  # CVODES gave up: report it with the other attempts
+            attempts.append((f"CVODES transient failed ({str(error).splitlines()[0]})",
+                             np.inf))
+        else:
+            w, residual, iterations = solve(start.ravel(), force.amplitude)
+            attempts.append(("start from a CVODES transient", residual))
     if not residual <= tolerance:
         tried = "; ".join(f"{name}: residual {r:.3g}" for name, r in attempts)
         raise SteadyStateError(

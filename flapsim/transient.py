@@ -24,12 +24,21 @@ class Transient:
         Times (s).
     states : ndarray, shape (n, n_states)
         ``(x, q_1…, ẋ, q̇_1…)``: m, m kg^½, m/s, m kg^½/s.
+    energy_input : ndarray, shape (n,)
+        ``∫|F ẋ| dt`` from ``time[0]`` (J), integrated by CVODES with the states.
     """
 
     model: Model
     params: Parameters
     time: np.ndarray
     states: np.ndarray
+    energy_input: np.ndarray
+
+    def energy_per_wingbeat(self) -> float:
+        """Input energy over the last full period of the run (J)."""
+        period = 1.0 / self.params.frequency
+        start = self.time[-1] - period
+        return float(self.energy_input[-1] - np.interp(start, self.time, self.energy_input))
 
     @property
     def thorax_displacement(self) -> np.ndarray:
@@ -75,9 +84,13 @@ def simulate(model: Model, params: Parameters, time, *, initial_state=None, rtol
     t = ca.SX.sym("t")
     z = ca.SX.sym("z", model.n_states)
     p = ca.SX.sym("p", len(model.parameter_names))
-    dae = {"t": t, "x": z, "p": p, "ode": model.ode(z, force(t), p)}
+    energy = ca.SX.sym("energy_input")
+    rate = model.ode(z, force(t), p)
+    n = model.n_coordinates
+    dae = {"t": t, "x": ca.vertcat(z, energy), "p": p,
+           "ode": ca.vertcat(rate, ca.fabs(force(t) * z[n]))}
     integrator = ca.integrator("transient", "cvodes", dae, time[0], time[1:],
                                {"abstol": atol, "reltol": rtol, "max_num_steps": 10**6})
-    out = integrator(x0=z0, p=model.parameter_vector(params))
-    states = np.vstack([z0, np.array(out["xf"]).T])
-    return Transient(model, params, time, states)
+    out = integrator(x0=np.append(z0, 0.0), p=model.parameter_vector(params))
+    states = np.vstack([np.append(z0, 0.0), np.array(out["xf"]).T])
+    return Transient(model, params, time, states[:, :-1], states[:, -1])

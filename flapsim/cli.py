@@ -1,0 +1,181 @@
+"""The ``flapsim`` command."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import warnings
+
+from .parameters import Parameters, apply_assignments
+
+# how the text tables show SI values: (label, key, factor, unit)
+TABLE_ROWS = [
+    ("thorax amplitude", "thorax_amplitude", 1e3, "mm"),
+    ("wingtip deflection amplitude W(L)", "wingtip_amplitude", 1e3, "mm"),
+    ("input energy per wingbeat", "energy_input", 1e3, "mJ"),
+    ("peak power", "peak_power", 1e3, "mW"),
+    ("mean power", "mean_power", 1e3, "mW"),
+    ("peak aerodynamic force (both wings)", "peak_aero_force", 1e3, "mN"),
+    ("mean rectified aerodynamic force", "mean_rectified_aero_force", 1e3, "mN"),
+    ("potential energy max", "potential_energy_max", 1e3, "mJ"),
+    ("potential energy min", "potential_energy_min", 1e3, "mJ"),
+    ("kinetic energy max", "kinetic_energy_max", 1e3, "mJ"),
+    ("dissipated energy", "dissipated_energy", 1e3, "mJ"),
+    ("thorax phase lag behind force", "thorax_phase_lag", 1 / math.pi, "π rad"),
+    ("wingtip phase lag behind thorax", "wingtip_phase_lag", 1 / math.pi, "π rad"),
+    ("energy balance residual", "energy_balance_residual", 1, ""),
+]
+WING_ONLY = ("wingtip_amplitude", "wingtip_phase_lag")
+
+
+class CommandError(Exception):
+    """Bad input to the command: printed as one line, exit status 2."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="flapsim", description="Drive-train models of flapping-wing insects: thorax, "
+        "transmission and flexible wings (Cote, Weston & Jankauski 2022).")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def common(p):
+        p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                       help="set a parameter, SI units (repeatable); see `flapsim params`")
+        p.add_argument("--params", metavar="FILE.toml", help="read parameters from a TOML file")
+        p.add_argument("--formulation", choices=("paper", "exact"), default="paper",
+                       help="paper: the published model; exact: whole kinetic energy and "
+                       "drag by quadrature (default paper)")
+
+    steady = sub.add_parser("steady", help="periodic steady state: the baseline table")
+    common(steady)
+    steady.add_argument("--rigid", action="store_true", help="rigid wings (same as --modes 0)")
+    steady.add_argument("--modes", type=int, metavar="N",
+                        help="wing modes of the flexible wing (default 1)")
+    steady.add_argument("--json", action="store_true",
+                        help="print one JSON object with SI numbers")
+
+    modes = sub.add_parser("modes", help="the isolated wing's natural frequencies and E")
+    common(modes)
+    modes.add_argument("--count", type=int, default=4, metavar="N",
+                       help="how many modes to list (default 4)")
+
+    params = sub.add_parser("params", help="list the parameters, their units and values")
+    common(params)
+    return parser
+
+
+def _parameters(args) -> Parameters:
+    params = Parameters.load(args.params) if args.params else Parameters.hawkmoth()
+    return apply_assignments(params, args.set)
+
+
+def _systems(args) -> list[int]:
+    """Mode counts to run: both systems unless --rigid or --modes says otherwise."""
+    if args.rigid and args.modes not in (None, 0):
+        raise CommandError(f"--rigid and --modes {args.modes} contradict each other")
+    if args.rigid:
+        return [0]
+    if args.modes is not None:
+        return [args.modes]
+    return [1] if args.json else [0, 1]
+
+
+def _steady(args) -> int:
+    from .model import model
+    from .steady import steady_state
+
+    params = _parameters(args)
+    systems = _systems(args)
+    results = []
+    for n_modes in systems:
+        m = model(n_modes, args.formulation)
+        results.append((n_modes, steady_state(m, params).metrics()))
+    if args.json:
+        n_modes, metrics = results[0]
+        used = params.replace(youngs_modulus=metrics.youngs_modulus).to_dict()
+        out = {**metrics.to_dict(), "formulation": args.formulation, "n_modes": n_modes,
+               "parameters": used}
+        print(json.dumps(_json_safe(out), indent=2))
+        return 0
+    names = {0: "rigid wings (RWS)"}
+    header = [names.get(n, f"flexible, {n} mode{'s' * (n > 1)} (FWS)") for n, _ in results]
+    print(f"flapsim steady state, formulation {args.formulation!r}, f = {params.frequency:g} Hz,"
+          f" F0 = {params.force_amplitude:g} N")
+    print(f"{'':38s}" + "".join(f"{h:>26s}" for h in header))
+    for label, key, factor, unit in TABLE_ROWS:
+        cells = []
+        for n_modes, m in results:
+            value = getattr(m, key) * factor
+            blank = math.isnan(value) or (n_modes == 0 and key in WING_ONLY)
+            cells.append("—" if blank else f"{value:.6g} {unit}".strip())
+        print(f"{label:38s}" + "".join(f"{c:>26s}" for c in cells))
+    freqs = ["  ".join(f"{f:.3f}" for f in m.natural_frequencies) + " Hz" for _, m in results]
+    print(f"{'linear natural frequencies':38s}" + "".join(f"{c:>26s}" for c in freqs))
+    print(f"{'wing Young modulus (tuned)':38s}"
+          + "".join(f"{m.youngs_modulus / 1e9:>22.4g} GPa" for _, m in results))
+    return 0
+
+
+def _json_safe(value):
+    """NaN (a quantity that does not apply, such as a rigid wing's phase) becomes null."""
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def _modes(args) -> int:
+    from .model import wing_for
+
+    params = _parameters(args)
+    if args.count < 1:
+        raise CommandError(f"--count {args.count} is out of range: expected >= 1")
+    wing = wing_for(params, n_modes=args.count)
+    source = "given" if params.youngs_modulus else \
+        f"tuned to wing_frequency = {params.wing_frequency:g} Hz"
+    print(f"wing: L = {params.wing_length * 1e3:g} mm, width {params.wing_width * 1e3:g} mm, "
+          f"thickness {params.wing_thickness * 1e6:g} µm, mass {params.wing_mass * 1e6:g} mg")
+    print(f"Young's modulus E = {float(wing.beam.youngs_modulus):.6g} Pa ({source}; the paper "
+          "states 9.5 GPa, which gives 9.45 Hz with this geometry: paper-notes item 8)")
+    for k, f in enumerate(wing.frequencies_hz, 1):
+        print(f"mode {k}: {f:12.4f} Hz")
+    return 0
+
+
+def _params(args) -> int:
+    from .parameters import DESCRIPTIONS, UNITS
+
+    params = _parameters(args)
+    for name, value in params.to_dict().items():
+        print(f"{name:20s} {value:<12.6g} {UNITS[name]:8s} {DESCRIPTIONS[name]}")
+    return 0
+
+
+COMMANDS = {"steady": _steady, "modes": _modes, "params": _params}
+
+
+def main(argv=None) -> int:
+    """Run the ``flapsim`` command; returns the exit status."""
+    from .model import StaleGeneratedCodeError
+    from .steady import SteadyStateError
+
+    args = _parser().parse_args(argv)
+    warnings.simplefilter("ignore", FutureWarning)  # casadi's numpy-mode notice
+    try:
+        return COMMANDS[args.command](args)
+    except (CommandError, ValueError, OSError, SteadyStateError,
+            StaleGeneratedCodeError) as error:
+        print(f"flapsim {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"flapsim {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,123 @@
+"""The periodic steady state: the published baseline, energy balance, CVODES, convergence."""
+
+import numpy as np
+import pytest
+
+import flapsim
+from flapsim.collocation import Mesh
+from flapsim.steady import SteadyStateError, steady_state
+from flapsim.transient import simulate
+
+# shared/paper-notes.md, baseline table (paper formulation, one wing mode), SI
+BASELINE = {
+    0: dict(thorax_amplitude=0.5909e-3, energy_input=2.7275e-3, peak_power=136.38e-3,
+            mean_power=68.00e-3, peak_aero_force=36.35e-3, mean_rectified_aero_force=18.71e-3,
+            potential_energy_max=0.4976e-3),
+    1: dict(thorax_amplitude=0.4903e-3, wingtip_amplitude=9.590e-3, energy_input=2.2169e-3,
+            peak_power=117.90e-3, mean_power=54.66e-3, peak_aero_force=35.25e-3,
+            mean_rectified_aero_force=18.24e-3, potential_energy_max=0.4672e-3,
+            potential_energy_min=0.0892e-3),
+}
+FREQUENCIES = {0: [23.483], 1: [21.912, 346.18]}
+
+
+@pytest.fixture(scope="module")
+def hawkmoth():
+    return flapsim.hawkmoth()
+
+
+@pytest.fixture(scope="module")
+def orbits(hawkmoth):
+    return {(f, n): steady_state(flapsim.model(n, f), hawkmoth)
+            for f in ("paper", "exact") for n in (0, 1)}
+
+
+@pytest.mark.parametrize("n_modes", [0, 1])
+def test_paper_baseline(orbits, n_modes):
+    """The paper formulation reproduces the independently recomputed baseline to 0.3 %."""
+    metrics = orbits["paper", n_modes].metrics()
+    for key, expected in BASELINE[n_modes].items():
+        assert getattr(metrics, key) == pytest.approx(expected, rel=3e-3), key
+    assert metrics.potential_energy_min < 1e-9 or n_modes
+    np.testing.assert_allclose(metrics.natural_frequencies, FREQUENCIES[n_modes], atol=0.02)
+
+
+def test_paper_phases(orbits):
+    """Post-resonance: the thorax lags the force by about π/2, the tip the thorax by ~π/4."""
+    metrics = orbits["paper", 1].metrics()
+    assert 0.4 * np.pi < metrics.thorax_phase_lag < 0.7 * np.pi
+    assert 0.15 * np.pi < metrics.wingtip_phase_lag < 0.35 * np.pi
+
+
+@pytest.mark.parametrize("key", [("paper", 0), ("paper", 1), ("exact", 0), ("exact", 1)])
+def test_energy_balance_closes(orbits, key):
+    """Muscle work in = drag dissipation (+ truncation work) over the orbit, to 1e-8."""
+    metrics = orbits[key].metrics()
+    assert metrics.energy_balance_residual < 1e-8
+    assert metrics.dissipated_energy > 0
+
+
+@pytest.mark.parametrize("key", [("paper", 0), ("paper", 1), ("exact", 1)])
+def test_collocation_matches_cvodes_transient(orbits, hawkmoth, key):
+    """A 60-wingbeat CVODES run from rest settles onto the collocated orbit (E_in to 1e-6)."""
+    orbit = orbits[key]
+    beats = 60
+    time = np.linspace(0, beats * orbit.period, beats * 50 + 1)
+    run = simulate(orbit.model, hawkmoth, time)
+    assert run.energy_per_wingbeat() == pytest.approx(orbit.metrics().energy_input, rel=1e-6)
+    last = time[-50:]
+    error = np.abs(run.states[-50:] - orbit.evaluate(last)).max(axis=0)
+    # pointwise, between collocation points: the polynomials are accurate to ~1e-5
+    assert np.all(error < 3e-5 * np.abs(run.states).max(axis=0)), error
+
+
+def test_mesh_and_fem_convergence(orbits, hawkmoth):
+    """Doubling the collocation mesh or the wing's finite elements moves E_in < 1e-6."""
+    base = orbits["paper", 1].metrics().energy_input
+    fine_mesh = steady_state(flapsim.model(1, "paper"), hawkmoth, mesh=Mesh(80, 5))
+    fine_fem = steady_state(flapsim.model(1, "paper", n_elements=200), hawkmoth)
+    assert fine_mesh.metrics().energy_input == pytest.approx(base, rel=1e-6)
+    assert fine_fem.metrics().energy_input == pytest.approx(base, rel=1e-6)
+
+
+@pytest.mark.parametrize("n_modes", [0, 1])
+def test_linear_limit(hawkmoth, n_modes):
+    """Without drag, at small amplitude, the orbit is the linear response X = (K − ω²M)⁻¹ F."""
+    params = hawkmoth.replace(drag_coefficient=1e-12, force_amplitude=1e-3)
+    model = flapsim.model(n_modes, "paper")
+    orbit = steady_state(model, params)
+    import casadi as ca
+
+    n = model.n_coordinates
+    q = ca.SX.sym("q", n)
+    mass, forcing = model.functions["dynamics"](q, ca.DM.zeros(n), 0, model.parameter_vector(
+        params))
+    mass_f = ca.Function("m", [q], [mass, -ca.jacobian(forcing, q)])
+    m, k = (np.array(a) for a in mass_f(np.zeros(n)))
+    omega = 2 * np.pi * params.frequency
+    response = np.linalg.solve(k - omega**2 * m, np.eye(n)[0] * params.force_amplitude)
+    amplitude = orbit.metrics().thorax_amplitude
+    assert amplitude == pytest.approx(abs(response[0]), rel=1e-6)
+    if n_modes == 0:  # closed form of the single-degree-of-freedom oscillator
+        effective = params.thorax_mass + 2 * params.wing_moment_of_inertia / \
+            params.transmission_ratio**2
+        closed = params.force_amplitude / abs(params.thorax_stiffness - effective * omega**2)
+        assert amplitude == pytest.approx(closed, rel=1e-6)
+
+
+def test_warm_start_matches_cold(orbits, hawkmoth):
+    """A warm start from a neighbouring frequency converges to the same orbit."""
+    model = flapsim.model(1, "paper")
+    near = steady_state(model, hawkmoth.replace(frequency=24.0))
+    warm = steady_state(model, hawkmoth, warm=near)
+    assert warm.metrics().energy_input == pytest.approx(
+        orbits["paper", 1].metrics().energy_input, rel=1e-9)
+
+
+def test_non_convergence_raises_with_residual(hawkmoth):
+    """A solve that cannot converge raises, carrying its residual, never half an answer."""
+    model = flapsim.model(1, "paper")
+    with pytest.raises(SteadyStateError) as info:
+        steady_state(model, hawkmoth, tolerance=1e-30, fallback=False, align=False)
+    assert info.value.residual > 1e-30
+    assert "residual" in str(info.value)
