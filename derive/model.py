@@ -51,8 +51,10 @@ class Assumptions:
     n_quadrature: int = 24
 
     def __post_init__(self):
-        if not (isinstance(self.n_modes, int) and self.n_modes >= 0):
-            raise ValueError(f"n_modes = {self.n_modes!r}: expected an integer >= 0")
+        for name, lowest in (("n_modes", 0), ("n_quadrature", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < lowest:
+                raise ValueError(f"{name} = {value!r}: expected an integer >= {lowest}")
         for name, options in (("inertia", INERTIA_OPTIONS), ("drag", DRAG_OPTIONS),
                               ("thorax_drag", THORAX_DRAG_OPTIONS)):
             if getattr(self, name) not in options:
