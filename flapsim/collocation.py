@@ -20,6 +20,7 @@ import numpy as np
 from .model import Model
 
 SCHEMES = ("legendre", "radau")
+NEWTON_ABSTOL = 1e-11  # max |scaled residual| Newton stops at
 
 
 @dataclass(frozen=True)
@@ -69,10 +70,10 @@ class Mesh:
         return Mesh(self.intervals, self.degree, self.scheme,
                     float(np.mod(tau, 1.0 / self.intervals)) % (1.0 / self.intervals))
 
-    @functools.cached_property
+    @property
     def points(self) -> np.ndarray:
         """0 and the collocation points in [0, 1] of one interval, shape (degree + 1,)."""
-        return np.array([0.0, *ca.collocation_points(self.degree, self.scheme)])
+        return _points(self.degree, self.scheme)
 
     @functools.cached_property
     def times(self) -> np.ndarray:
@@ -83,31 +84,48 @@ class Mesh:
     def basis(self, s) -> np.ndarray:
         """Lagrange basis on :attr:`points` evaluated at ``s`` ∈ [0, 1], shape (len(s), d+1)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        pts = self.points
-        out = np.ones((s.size, pts.size))
-        for r in range(pts.size):
-            for m in range(pts.size):
-                if m != r:
-                    out[:, r] *= (s - pts[m]) / (pts[r] - pts[m])
-        return out
+        return np.vander(s, self.degree + 1) @ self.polynomials.T
 
-    @functools.cached_property
+    @property
     def derivative_matrix(self) -> np.ndarray:
         """``D[j, r] = dℓ_r/ds`` at point j (j = 1…d), on the unit interval."""
-        pts = self.points
-        d = np.zeros((pts.size, pts.size))
-        for r in range(pts.size):
-            coeffs = np.poly1d([1.0])
-            for m in range(pts.size):
-                if m != r:
-                    coeffs *= np.poly1d([1.0, -pts[m]]) / (pts[r] - pts[m])
-            d[:, r] = coeffs.deriv()(pts)
-        return d[1:]
+        return _derivative_matrix(self.degree, self.scheme)
 
-    @functools.cached_property
+    @property
+    def polynomials(self) -> np.ndarray:
+        """Power-series coefficients of the Lagrange basis, highest power first: row r is
+        ``ℓ_r(s)``, so ``polynomials.T @ values`` is the interpolant's coefficients."""
+        return _polynomials(self.degree, self.scheme)
+
+    @property
     def end_weights(self) -> np.ndarray:
         """``ℓ_r(1)``: the state at the end of an interval from its points."""
-        return self.basis(1.0)[0]
+        return _polynomials(self.degree, self.scheme).sum(axis=1)
+
+
+@functools.lru_cache(maxsize=None)
+def _points(degree: int, scheme: str) -> np.ndarray:
+    return np.array([0.0, *ca.collocation_points(degree, scheme)])
+
+
+@functools.lru_cache(maxsize=None)
+def _polynomials(degree: int, scheme: str) -> np.ndarray:
+    pts = _points(degree, scheme)
+    rows = []
+    for r in range(pts.size):
+        coeffs = np.poly1d([1.0])
+        for m in range(pts.size):
+            if m != r:
+                coeffs *= np.poly1d([1.0, -pts[m]]) / (pts[r] - pts[m])
+        rows.append(coeffs.coeffs)
+    return np.array(rows)
+
+
+@functools.lru_cache(maxsize=None)
+def _derivative_matrix(degree: int, scheme: str) -> np.ndarray:
+    pts = _points(degree, scheme)
+    rows = _polynomials(degree, scheme)
+    return np.array([np.polyval(np.polyder(row), pts) for row in rows]).T[1:]
 
 
 class PeriodicCollocation:
@@ -166,8 +184,16 @@ class PeriodicCollocation:
         residual = self.residual(w, *self._split(args))
         g = ca.Function("g", [w, args], [residual])
         return ca.rootfinder("periodic_orbit", "newton", g,
-                             {"abstol": 1e-11, "abstolStep": 1e-14, "max_iter": 30,
+                             {"abstol": NEWTON_ABSTOL, "abstolStep": 1e-14, "max_iter": 30,
                               "error_on_fail": False})
+
+    @functools.cached_property
+    def residual_norm(self) -> ca.Function:
+        """``max |residual(w, args)|`` with the Newton function's argument layout."""
+        w = ca.SX.sym("w", self.n_unknowns)
+        args = ca.SX.sym("args", self.n_args)
+        return ca.Function("residual_norm", [w, args],
+                           [ca.norm_inf(self.residual(w, *self._split(args)))])
 
     @property
     def n_args(self) -> int:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from .steady import Orbit
@@ -89,25 +91,45 @@ class Waveforms:
     wing_potential_energy: np.ndarray
 
 
+@functools.lru_cache(maxsize=None)
+def _quantities(model) -> ca.Function:
+    """Everything the metrics need at one point, from the state, force and parameters."""
+    n = model.n_coordinates
+    z = ca.SX.sym("z", model.n_states)
+    force = ca.SX.sym("muscle_force")
+    p = ca.SX.sym("p", len(model.parameter_names))
+    q, v = z[:n], z[n:]
+    a = model.ode(z, force, p)[n:]
+    f = model.functions
+    out = ca.vertcat(*f["energies"](q, v, p), *f["powers"](q, v, a, force, p),
+                     f["aero_force"](q, v, p))
+    return ca.Function("quantities", [z, force, p], [out])
+
+
+@functools.lru_cache(maxsize=256)
+def _batched(model, size: int) -> ca.Function:
+    return _quantities(model).map(size)
+
+
+QUANTITIES = ("kinetic", "thorax_pe", "wing_pe", "power", "drag_power", "truncation_power",
+              "aero")
+
+
 def _evaluate(orbit: Orbit, tau: np.ndarray) -> dict[str, np.ndarray]:
     """Every quantity at normalised times ``tau``."""
     model, params = orbit.model, orbit.params
+    tau = np.atleast_1d(tau)
     z = orbit.evaluate(tau * orbit.period)
-    n = model.n_coordinates
     force = orbit.force(tau * orbit.period)
     p = model.parameter_vector(params)
-    f = model.functions
-    q, v = z[:, :n].T, z[:, n:].T
-    size = tau.size
-    rates = np.array(model.ode.map(size)(z.T, force[None, :], np.tile(p[:, None], size)))
-    a = rates[n:]
-    kinetic, thorax_pe, wing_pe = (np.ravel(e) for e in f["energies"].map(size)(q, v, p))
-    muscle, drag, truncation = (np.ravel(e) for e in f["powers"].map(size)(q, v, a, force, p))
-    tip = z[:, 1:n] @ model.tip_deflection(params) if model.n_modes else np.zeros(size)
-    return dict(x=z[:, 0], tip=tip, force=force, power=muscle, drag_power=drag,
-                truncation_power=truncation,
-                aero=np.ravel(f["aero_force"].map(size)(q, v, p)),
-                kinetic=kinetic, thorax_pe=thorax_pe, wing_pe=wing_pe)
+    values = np.array(_batched(model, tau.size)(z.T, force[None, :], p))
+    out = dict(zip(QUANTITIES, values))
+    n = model.n_coordinates
+    out["x"] = z[:, 0]
+    out["tip"] = z[:, 1:n] @ model.tip_deflection(params) if model.n_modes else \
+        np.zeros(tau.size)
+    out["force"] = force
+    return out
 
 
 def waveforms(orbit: Orbit, *, samples: int = 400) -> Waveforms:
@@ -129,54 +151,50 @@ def _peak(values: np.ndarray) -> float:
 
 
 def _integrals(orbit: Orbit, dense: dict, keys_abs, keys_plain) -> dict[str, float]:
-    """∫ over one period (s): plain Gauss quadrature per interval, split at sign changes
-    for the absolute values so that the kinks of |·| are integrated exactly."""
-    k = orbit.mesh.intervals
-    m = SAMPLES_PER_INTERVAL
+    """∫ over one period (s) by Gauss quadrature on each interval; for absolute values the
+    intervals where the quantity changes sign are split at its roots, so the kinks of |·|
+    are integrated exactly."""
+    k, m = orbit.mesh.intervals, SAMPLES_PER_INTERVAL
+    offset, dt = orbit.mesh.offset, orbit.period / k
     nodes = (GAUSS_NODES + 1) / 2
-    tau = orbit.mesh.offset + ((np.arange(k)[:, None] + nodes[None, :]) / k).ravel()
-    gauss = _evaluate(orbit, tau)
-    dt = orbit.period / k
-    out = {}
-    for key in keys_plain:
-        out[key] = float(np.sum(gauss[key].reshape(k, -1) @ GAUSS_WEIGHTS) * dt / 2)
+    gauss = _evaluate(orbit, offset + ((np.arange(k)[:, None] + nodes[None, :]) / k).ravel())
+    out = {key: float(np.sum(gauss[key].reshape(k, -1) @ GAUSS_WEIGHTS) * dt / 2)
+           for key in keys_plain}
     for key in keys_abs:
-        values = np.abs(gauss[key]).reshape(k, -1) @ GAUSS_WEIGHTS * dt / 2
+        per_interval = np.abs(gauss[key]).reshape(k, -1) @ GAUSS_WEIGHTS * dt / 2
         samples = dense[key].reshape(k, m)
-        following = np.roll(samples[:, 0], -1)
-        edges = np.concatenate([samples, following[:, None]], axis=1)
-        changes = np.nonzero(np.any(np.sign(edges[:, 1:]) * np.sign(edges[:, :-1]) < 0,
-                                    axis=1))[0]
-        for i in changes:
-            values[i] = _split_integral(orbit, key, i, edges[i], dt)
-        out[key] = float(np.sum(values))
+        edges = np.concatenate([samples, np.roll(samples[:, 0], -1)[:, None]], axis=1)
+        interval, j = np.nonzero(np.sign(edges[:, 1:]) * np.sign(edges[:, :-1]) < 0)
+        if interval.size:
+            roots = _roots(orbit, key, offset + (interval + j / m) / k,
+                           offset + (interval + (j + 1) / m) / k,
+                           edges[interval, j], edges[interval, j + 1])
+            for i in np.unique(interval):
+                start = offset + i / k
+                bounds = np.concatenate([[start], np.sort(roots[interval == i]),
+                                         [start + 1 / k]])
+                lo, hi = bounds[:-1], bounds[1:]
+                tau = (lo[:, None] + (hi - lo)[:, None] * nodes[None, :]).ravel()
+                pieces = np.abs(_evaluate(orbit, tau)[key]).reshape(lo.size, -1)
+                per_interval[i] = np.sum(pieces @ GAUSS_WEIGHTS * (hi - lo)) * orbit.period / 2
+        out[key] = float(np.sum(per_interval))
     return out
 
 
-def _split_integral(orbit: Orbit, key: str, interval: int, edges: np.ndarray, dt: float):
-    """∫|g| over one interval, with the sign changes of g located by bisection."""
-    k, m = orbit.mesh.intervals, SAMPLES_PER_INTERVAL
-
-    def g(s):
-        return _evaluate(orbit, orbit.mesh.offset + (interval + np.atleast_1d(s)) / k)[key]
-
-    s_edges = np.arange(m + 1) / m
-    roots = []
-    for j in np.nonzero(np.sign(edges[1:]) * np.sign(edges[:-1]) < 0)[0]:
-        lo, hi, g_lo = s_edges[j], s_edges[j + 1], edges[j]
-        for _ in range(40):
-            mid = (lo + hi) / 2
-            g_mid = g(mid)[0]
-            if np.sign(g_mid) == np.sign(g_lo):
-                lo, g_lo = mid, g_mid
-            else:
-                hi = mid
-        roots.append((lo + hi) / 2)
-    bounds = np.array([0.0, *roots, 1.0])
-    a, b = bounds[:-1], bounds[1:]
-    s = (a[:, None] + (b - a)[:, None] * (GAUSS_NODES + 1)[None, :] / 2).ravel()
-    values = np.abs(g(s)).reshape(len(a), -1) @ GAUSS_WEIGHTS
-    return float(np.sum(values * (b - a)) * dt / 2)
+def _roots(orbit: Orbit, key: str, lo, hi, g_lo, g_hi) -> np.ndarray:
+    """Roots of ``key`` in the brackets [lo, hi] (normalised time), by the Illinois method,
+    all brackets at once."""
+    g_lo, g_hi = np.asarray(g_lo, float), np.asarray(g_hi, float)
+    for _ in range(40):
+        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
+        g_s = _evaluate(orbit, s)[key]
+        left = np.sign(g_s) == np.sign(g_lo)
+        # Illinois: halve the end value that stays, so both ends keep moving
+        hi, g_hi = np.where(left, hi, s), np.where(left, g_hi / 2, g_s)
+        lo, g_lo = np.where(left, s, lo), np.where(left, g_s, g_lo / 2)
+        if np.all((hi - lo) < 1e-12 / orbit.mesh.intervals):
+            break
+    return np.where(np.abs(g_lo) < np.abs(g_hi), lo, hi)
 
 
 def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> float:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from .parameters import Parameters
 from .wing import WingModes, beam_for_mass, tune_youngs_modulus, wing_modes
@@ -124,7 +125,10 @@ class Model:
         return wing_for(params, n_modes=self.n_modes, n_elements=self.n_elements)
 
     def parameter_vector(self, params: Parameters) -> np.ndarray:
-        """The generated functions' ``p`` for ``params``, in SI units."""
+        """The generated functions' ``p`` for ``params``, in SI units (cached, read-only)."""
+        return _parameter_vector(self, params)
+
+    def _fill(self, params: Parameters) -> np.ndarray:
         wing = self.wing(params)
         weights = {}
         values = []
@@ -135,7 +139,9 @@ class Model:
                 values.append(wing.frequencies[int(name[5:]) - 1])
             else:
                 values.append(getattr(params, name))
-        return np.array(values, dtype=float)
+        vector = np.array(values, dtype=float)
+        vector.setflags(write=False)
+        return vector
 
     def _coefficient(self, wing: WingModes, name: str, cache: dict) -> float:
         measure, y_power, modes, node = self.generated.COEFFICIENTS[name]
@@ -156,22 +162,30 @@ class Model:
 
     def natural_frequencies(self, params: Parameters) -> np.ndarray:
         """Linear natural frequencies of the coupled system about rest (Hz), drag left out."""
-        n = self.n_coordinates
-        q = ca.SX.sym("q", n)
-        zero = ca.DM.zeros(n)
-        p = self.parameter_vector(params)
-        mass_matrix, forcing = self.functions["dynamics"](q, zero, 0, p)
-        stiffness = -ca.jacobian(forcing, q)
-        at_rest = ca.Function("linear", [q], [mass_matrix, stiffness])
-        m, k = (np.array(a) for a in at_rest(zero))
-        import scipy.linalg
-
+        m, k = (np.array(a) for a in self.linearised(np.zeros(self.n_coordinates),
+                                                      self.parameter_vector(params)))
         eigenvalues = scipy.linalg.eigh(k, m, eigvals_only=True)
         return np.sqrt(np.clip(eigenvalues, 0, None)) / (2 * np.pi)
+
+    @functools.cached_property
+    def linearised(self) -> ca.Function:
+        """``(M, K) = linearised(q, p)``: mass matrix and stiffness ``−∂f/∂q`` at rest
+        velocity and zero force (kg and N/m in the coordinates' units)."""
+        n = self.n_coordinates
+        q = ca.SX.sym("q", n)
+        p = ca.SX.sym("p", len(self.parameter_names))
+        mass_matrix, forcing = self.functions["dynamics"](q, ca.DM.zeros(n), 0, p)
+        return ca.Function("linearised", [q, p], [mass_matrix, -ca.jacobian(forcing, q)],
+                           ["q", "p"], ["mass_matrix", "stiffness"])
 
     def youngs_modulus(self, params: Parameters) -> float:
         """Young's modulus of the wing used (Pa): tuned, or ``params.youngs_modulus``."""
         return float(self.wing(params).beam.youngs_modulus)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parameter_vector(model: Model, params: Parameters) -> np.ndarray:
+    return model._fill(params)
 
 
 @functools.lru_cache(maxsize=None)

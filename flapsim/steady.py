@@ -8,14 +8,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .collocation import Mesh, PeriodicCollocation
+from .collocation import NEWTON_ABSTOL, Mesh, PeriodicCollocation
 from .forcing import SineForce
 from .model import Model
 from .parameters import Parameters
 
 DEFAULT_MESH = Mesh()
 TOLERANCE = 1e-9  # on the scaled residual: states in units of their typical size
-ALIGNMENT = 1e-6  # intervals: how close a mesh point must sit to the velocity reversal
+ALIGNMENT = 1e-3  # intervals; a mesh point this close to the reversal costs E_in ~1e-9
 
 
 class SteadyStateError(RuntimeError):
@@ -70,7 +70,7 @@ class Orbit:
     points : ndarray, shape (intervals, degree + 1, n_states)
         States at the mesh points in SI (m, m kg^½, m/s, m kg^½/s).
     residual : float
-        Largest scaled collocation residual at convergence (dimensionless).
+        Bound on the largest scaled collocation residual at convergence (dimensionless).
     iterations : int
         Newton iterations the solve took (-1 when unknown).
     """
@@ -146,6 +146,8 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     """
     if align and warm is not None:
         mesh = mesh.aligned(velocity_reversal(warm))
+        if _same_grid(mesh, warm.mesh) and _mesh_distance(mesh, warm.mesh) < ALIGNMENT:
+            mesh = warm.mesh  # already aligned: keep its force samples, Newton starts solved
     problem = collocation(model, mesh)
     p = model.parameter_vector(params)
     scale = state_scale(model, params)
@@ -157,8 +159,9 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
         args = problem.pack(values, force.period, scale, p)
         w = np.array(problem.newton(start, args)).ravel()
         stats = problem.newton.stats()
-        residual = float(np.max(np.abs(np.array(problem.residual(
-            w, values, force.period, scale, p)))))
+        # on success Newton has checked max|residual| <= its abstol; evaluate it only on failure
+        residual = NEWTON_ABSTOL if stats.get("success") else float(
+            problem.residual_norm(w, args))
         return w, residual, stats.get("iter_count", -1)
 
     if warm is not None:
@@ -198,6 +201,10 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     return orbit
 
 
+def _same_grid(a: Mesh, b: Mesh) -> bool:
+    return (a.intervals, a.degree, a.scheme) == (b.intervals, b.degree, b.scheme)
+
+
 def _mesh_distance(a: Mesh, b: Mesh) -> float:
     """How far apart two meshes' points are, in intervals (periodic)."""
     shift = (a.offset - b.offset) * a.intervals
@@ -207,21 +214,28 @@ def _mesh_distance(a: Mesh, b: Mesh) -> float:
 def velocity_reversal(orbit: Orbit) -> float:
     """Normalised time in [0, 1) at which the thorax velocity turns from positive to
     negative (the top of the stroke), by bisection on the collocation polynomials."""
-    n = orbit.model.n_coordinates
-    samples = 8 * orbit.mesh.intervals
-    tau = np.arange(samples) / samples
-    velocity = orbit.evaluate(tau * orbit.period)[:, n]
-    turns = np.nonzero((velocity > 0) & (np.roll(velocity, -1) <= 0))[0]
-    if turns.size == 0:
-        return 0.0
-    lo, hi = tau[turns[0]], tau[turns[0]] + 1 / samples
-    for _ in range(50):
-        mid = (lo + hi) / 2
-        if orbit.evaluate(mid * orbit.period)[0, n] > 0:
-            lo = mid
-        else:
-            hi = mid
-    return float(np.mod((lo + hi) / 2, 1.0))
+    mesh = orbit.mesh
+    velocity = orbit.points[:, :, orbit.model.n_coordinates]  # (intervals, degree + 1)
+    following = np.roll(velocity[:, 0], -1)
+    # the interval where the velocity goes from positive to non-positive
+    ends = np.concatenate([velocity, following[:, None]], axis=1)
+    turning = np.nonzero(np.any((ends[:, :-1] > 0) & (ends[:, 1:] <= 0), axis=1))[0]
+    if turning.size == 0:
+        return mesh.offset
+    i = int(turning[0])
+    coeffs = mesh.polynomials.T @ velocity[i]
+    slope = np.polyder(coeffs)
+    # Newton on the interval's polynomial, from the linear interpolation between the samples
+    s_points = np.append(mesh.points, 1.0)
+    j = int(np.nonzero((ends[i, :-1] > 0) & (ends[i, 1:] <= 0))[0][0])
+    lo, hi = s_points[j], s_points[j + 1]
+    s = lo + (hi - lo) * ends[i, j] / (ends[i, j] - ends[i, j + 1])
+    for _ in range(8):
+        step = np.polyval(coeffs, s) / np.polyval(slope, s)
+        s = min(max(s - step, lo), hi)
+        if abs(step) < 1e-14:
+            break
+    return float((mesh.times[i, 0] + s / mesh.intervals) % 1.0)
 
 
 def _continuation(solve, problem, amplitude, steps=(0.05, 0.2, 0.4, 0.6, 0.8, 1.0)):

@@ -133,7 +133,7 @@ def paper_expected(n):
     q, vq, aq, omega, lam = modal_symbols(n)
     g = GAMMA_POS
     theta_rate = v_x / g
-    thorax = ((m + 2 * I_O / g**2) * a_x + 2 / g * sum(l * a for l, a in zip(lam, aq)) + k * x)
+    thorax = ((m + 2 * I_O / g**2) * a_x + 2 / g * sum(lk * a for lk, a in zip(lam, aq)) + k * x)
     modal = [2 * lam[i] / g * a_x + 2 * aq[i] + 2 * (omega[i]**2 - v_x**2 / g**2) * q[i]
              for i in range(n)]
     thorax_load = F - rho * cd * v_x * sp.Abs(v_x) * area_y3 / g**3

@@ -86,14 +86,8 @@ def test_linear_limit(hawkmoth, n_modes):
     params = hawkmoth.replace(drag_coefficient=1e-12, force_amplitude=1e-3)
     model = flapsim.model(n_modes, "paper")
     orbit = steady_state(model, params)
-    import casadi as ca
-
     n = model.n_coordinates
-    q = ca.SX.sym("q", n)
-    mass, forcing = model.functions["dynamics"](q, ca.DM.zeros(n), 0, model.parameter_vector(
-        params))
-    mass_f = ca.Function("m", [q], [mass, -ca.jacobian(forcing, q)])
-    m, k = (np.array(a) for a in mass_f(np.zeros(n)))
+    m, k = (np.array(a) for a in model.linearised(np.zeros(n), model.parameter_vector(params)))
     omega = 2 * np.pi * params.frequency
     response = np.linalg.solve(k - omega**2 * m, np.eye(n)[0] * params.force_amplitude)
     amplitude = orbit.metrics().thorax_amplitude
