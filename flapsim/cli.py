@@ -34,11 +34,19 @@ class CommandError(Exception):
     """Bad input to the command: printed as one line, exit status 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors as one line on stderr, like every other error of the command."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="flapsim", description="Drive-train models of flapping-wing insects: thorax, "
         "transmission and flexible wings (Cote, Weston & Jankauski 2022).")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                parser_class=_Parser)
 
     def common(p):
         p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -168,6 +176,9 @@ def main(argv=None) -> int:
     warnings.simplefilter("ignore", FutureWarning)  # casadi's numpy-mode notice
     try:
         return COMMANDS[args.command](args)
+    except BrokenPipeError:  # the reader (head, less) left early
+        sys.stderr.close()
+        return 0
     except (CommandError, ValueError, OSError, SteadyStateError,
             StaleGeneratedCodeError) as error:
         print(f"flapsim {args.command}: error: {error}", file=sys.stderr)
