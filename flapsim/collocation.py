@@ -68,7 +68,7 @@ class Mesh:
     def aligned(self, tau: float) -> Mesh:
         """The same mesh shifted so that normalised time ``tau`` is a mesh point."""
         return Mesh(self.intervals, self.degree, self.scheme,
-                    float(np.mod(tau, 1.0 / self.intervals)) % (1.0 / self.intervals))
+                    float(np.mod(tau, 1.0 / self.intervals)))
 
     @property
     def points(self) -> np.ndarray:
@@ -177,13 +177,16 @@ class PeriodicCollocation:
                                     ["residual"])
 
     @functools.cached_property
-    def newton(self) -> ca.Function:
-        """``w = newton(w0, [force, period, scale, p])``: CasADi's Newton rootfinder."""
+    def _packed_residual(self) -> ca.Function:
+        """``residual(w, args)`` with the force, period, scale and p packed in ``args``."""
         w = ca.SX.sym("w", self.n_unknowns)
         args = ca.SX.sym("args", self.n_args)
-        residual = self.residual(w, *self._split(args))
-        g = ca.Function("g", [w, args], [residual])
-        return ca.rootfinder("periodic_orbit", "newton", g,
+        return ca.Function("g", [w, args], [self.residual(w, *self._split(args))])
+
+    @functools.cached_property
+    def newton(self) -> ca.Function:
+        """``w = newton(w0, args)``: CasADi's Newton rootfinder (``args`` from :meth:`pack`)."""
+        return ca.rootfinder("periodic_orbit", "newton", self._packed_residual,
                              {"abstol": NEWTON_ABSTOL, "abstolStep": 1e-14, "max_iter": 30,
                               "error_on_fail": False})
 
@@ -193,7 +196,7 @@ class PeriodicCollocation:
         w = ca.SX.sym("w", self.n_unknowns)
         args = ca.SX.sym("args", self.n_args)
         return ca.Function("residual_norm", [w, args],
-                           [ca.norm_inf(self.residual(w, *self._split(args)))])
+                           [ca.norm_inf(self._packed_residual(w, args))])
 
     @property
     def n_args(self) -> int:
