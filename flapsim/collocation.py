@@ -129,19 +129,24 @@ def _derivative_matrix(degree: int, scheme: str) -> np.ndarray:
 
 
 class PeriodicCollocation:
-    """The collocation residual of a model's periodic orbit, as CasADi functions.
+    """The collocation residual of a model's periodic orbit, and its Newton solver.
 
     Parameters
     ----------
     model : Model
         The equations of motion.
     mesh : Mesh
-        The collocation mesh.
+        The collocation mesh (its offset does not enter: it only moves the times at which the
+        caller samples the muscle force).
 
     Notes
     -----
     Unknowns are scaled states, ordered interval by interval, point by point, state by state:
-    ``w.reshape(intervals, degree + 1, n_states)``.  ``scale`` converts them to SI.
+    ``w.reshape(intervals, degree + 1, n_states)``.  ``scale`` converts them to SI.  The
+    residual is written once, for one interval (:attr:`interval`): the collocation equations
+    at its ``degree`` points, then continuity into the next interval's first point.  The
+    whole-orbit :attr:`residual` maps it over the intervals; :meth:`solve` evaluates it and its
+    Jacobian interval by interval, compiled (:class:`flapsim.compiled.Batched`).
     """
 
     def __init__(self, model: Model, mesh: Mesh):
@@ -150,64 +155,183 @@ class PeriodicCollocation:
         k, d, nz = mesh.intervals, mesh.degree, model.n_states
         self.shape = (k, d + 1, nz)
         self.n_unknowns = k * (d + 1) * nz
-        w = ca.SX.sym("w", self.n_unknowns)
-        force = ca.SX.sym("muscle_force", k * d)
+        n_p = len(model.parameter_names)
+
+        z = ca.SX.sym("z", (d + 1) * nz)  # one interval's points, point by point
+        following = ca.SX.sym("following", nz)  # the next interval's first point
+        force = ca.SX.sym("muscle_force", d)
         period = ca.SX.sym("period")
         scale = ca.SX.sym("scale", nz)
-        p = ca.SX.sym("p", len(model.parameter_names))
-
-        # the dynamics at every collocation point at once
-        states = ca.reshape(w, nz, k * (d + 1))
-        at_points = states[:, [i * (d + 1) + j for i in range(k) for j in range(1, d + 1)]]
-        physical = ca.diag(scale) @ at_points
-        ode = model.ode.map(k * d)
-        rates = ode(physical, force.T, ca.repmat(p, 1, k * d))
+        p = ca.SX.sym("p", n_p)
+        points = ca.reshape(z, nz, d + 1)
+        physical = ca.diag(scale) @ points[:, 1:]
+        rates = model.ode.map(d)(physical, force.T, ca.repmat(p, 1, d))
         rates = ca.diag(1 / scale) @ rates * (period / k)
+        residual = ca.vertcat(ca.vec(points @ mesh.derivative_matrix.T - rates),
+                              points @ mesh.end_weights - following)
+        names = ["z", "following", "muscle_force", "period", "scale", "p"]
+        self.interval = ca.Function("interval_residual",
+                                    [z, following, force, period, scale, p], [residual],
+                                    names, ["residual"])
+        self._interval_jacobian = ca.Function(
+            "interval_jacobian", [z, following, force, period, scale, p],
+            [residual, ca.jacobian(residual, z)])
 
-        residuals = []
-        for i in range(k):
-            z = states[:, i * (d + 1):(i + 1) * (d + 1)]
-            slopes = z @ mesh.derivative_matrix.T
-            residuals.append(slopes - rates[:, i * d:(i + 1) * d])
-            following = states[:, ((i + 1) % k) * (d + 1)]
-            residuals.append(z @ mesh.end_weights - following)
-        residual = ca.vertcat(*[ca.vec(r) for r in residuals])
-        self.residual = ca.Function("periodic_residual", [w, force, period, scale, p],
-                                    [residual], ["w", "muscle_force", "period", "scale", "p"],
+        w = ca.SX.sym("w", self.n_unknowns)
+        forces = ca.SX.sym("muscle_force", k * d)
+        columns = ca.reshape(w, (d + 1) * nz, k)
+        firsts = columns[:nz, [(i + 1) % k for i in range(k)]]
+        residuals = self.interval.map(k)(columns, firsts, ca.reshape(forces, d, k), period,
+                                         scale, p)
+        self.residual = ca.Function("periodic_residual", [w, forces, period, scale, p],
+                                    [ca.vec(residuals)],
+                                    ["w", "muscle_force", "period", "scale", "p"],
                                     ["residual"])
 
     @functools.cached_property
-    def _packed_residual(self) -> ca.Function:
-        """``residual(w, args)`` with the force, period, scale and p packed in ``args``."""
-        w = ca.SX.sym("w", self.n_unknowns)
-        args = ca.SX.sym("args", self.n_args)
-        return ca.Function("g", [w, args], [self.residual(w, *self._split(args))])
+    def jacobian(self):
+        """``(residual, ∂residual/∂z)`` of one interval, batched and compiled."""
+        from .compiled import Batched
 
-    @functools.cached_property
-    def newton(self) -> ca.Function:
-        """``w = newton(w0, args)``: CasADi's Newton rootfinder (``args`` from :meth:`pack`)."""
-        return ca.rootfinder("periodic_orbit", "newton", self._packed_residual,
-                             {"abstol": NEWTON_ABSTOL, "abstolStep": 1e-14, "max_iter": 30,
-                              "error_on_fail": False})
+        return Batched(self._interval_jacobian)
 
-    @functools.cached_property
-    def residual_norm(self) -> ca.Function:
-        """``max |residual(w, args)|`` with the Newton function's argument layout."""
-        w = ca.SX.sym("w", self.n_unknowns)
-        args = ca.SX.sym("args", self.n_args)
-        return ca.Function("residual_norm", [w, args],
-                           [ca.norm_inf(self._packed_residual(w, args))])
+    def solve(self, start, force, period, scale, p, *, abstol: float = NEWTON_ABSTOL,
+              max_iter: int = 30) -> NewtonResult:
+        """Newton's method on a batch of orbits, with the linear system condensed.
 
-    @property
-    def n_args(self) -> int:
-        k, d, nz = self.shape[0], self.shape[1] - 1, self.shape[2]
-        return k * d + 1 + nz + len(self.model.parameter_names)
+        Parameters
+        ----------
+        start : ndarray, shape (batch, intervals, degree + 1, n_states)
+            Initial scaled states.
+        force : ndarray, shape (batch, intervals, degree)
+            Muscle force at the collocation points (N).
+        period : ndarray, shape (batch,)
+            Periods (s).
+        scale : ndarray, shape (batch, n_states)
+            Scale of each state (SI units of the state).
+        p : ndarray, shape (batch, n_parameters)
+            The model's parameter vectors (SI).
+        abstol : float
+            Converged when ``max |residual| <= abstol`` (scaled, dimensionless).
+        max_iter : int
+            Newton iterations at most.
 
-    def _split(self, args):
-        k, d, nz = self.shape[0], self.shape[1] - 1, self.shape[2]
-        sizes = np.cumsum([0, k * d, 1, nz, len(self.model.parameter_names)])
-        return [args[int(a):int(b)] for a, b in zip(sizes[:-1], sizes[1:])]
+        Returns
+        -------
+        NewtonResult
 
-    def pack(self, force, period, scale, p) -> np.ndarray:
-        """The Newton function's parameter vector."""
-        return np.concatenate([np.ravel(force), [period], np.ravel(scale), np.ravel(p)])
+        Notes
+        -----
+        Each interval's collocation unknowns are eliminated in terms of its first point; the
+        continuity conditions then chain the first points through the intervals, and
+        periodicity closes the chain: one cyclic system of ``intervals × n_states`` unknowns
+        per orbit.  An
+        orbit stops iterating once it has converged; one that has not after ``max_iter``
+        iterations, or whose iterate stops being finite, is reported unconverged.
+        """
+        k, d1, nz = self.shape
+        w = np.array(start, dtype=float).reshape(-1, k, d1, nz)
+        b = w.shape[0]
+        force = np.asarray(force, dtype=float).reshape(b, k, d1 - 1)
+        period = np.broadcast_to(np.asarray(period, dtype=float), (b,))
+        scale = np.broadcast_to(np.asarray(scale, dtype=float), (b, nz))
+        p = np.asarray(p, dtype=float).reshape(b, -1)
+        residual = np.full(b, np.inf)
+        iterations = np.zeros(b, dtype=int)
+        converged = np.zeros(b, dtype=bool)
+        active = np.arange(b)
+        for iteration in range(max_iter + 1):
+            values, jacobian = self._evaluate(w[active], force[active], period[active],
+                                              scale[active], p[active])
+            norm = np.max(np.abs(values.reshape(active.size, -1)), axis=1)
+            residual[active] = norm
+            done = norm <= abstol
+            finite = np.isfinite(norm)
+            converged[active[done]] = True
+            step = self._newton_step(values, jacobian)
+            keep = ~done & finite & (iteration < max_iter)
+            if not keep.any():
+                break
+            active, step = active[keep], step[keep]
+            w[active] += step
+            iterations[active] += 1
+        return NewtonResult(w, converged, residual, iterations)
+
+    def _evaluate(self, w, force, period, scale, p):
+        """Residuals (batch, intervals, rows) and Jacobians (batch, intervals, rows, cols)."""
+        b, k, d1, nz = w.shape
+        rows = (d1 - 1) * nz + nz
+        following = np.roll(w[:, :, 0, :], -1, axis=1)
+        per_interval = lambda a: np.repeat(a, k, axis=0)  # noqa: E731
+        values, jacobian = self.jacobian(w.reshape(b * k, -1), following.reshape(b * k, -1),
+                                         force.reshape(b * k, -1),
+                                         per_interval(period[:, None]), per_interval(scale),
+                                         per_interval(p))
+        return (values.reshape(b, k, rows),
+                jacobian.reshape(b, k, d1 * nz, rows).transpose(0, 1, 3, 2))
+
+    def _newton_step(self, values, jacobian):
+        """Solve ``J step = -residual`` for each orbit.  (The product of the ``transfer``
+        matrices round the orbit is the discrete monodromy matrix: Floquet analysis can take
+        it from here.)"""
+        b, k, rows = values.shape
+        nz = self.shape[2]
+        n_colloc = rows - nz
+        a_first = jacobian[:, :, :n_colloc, :nz]
+        a_colloc = jacobian[:, :, :n_colloc, nz:]
+        l_first = jacobian[:, :, n_colloc:, :nz]
+        l_colloc = jacobian[:, :, n_colloc:, nz:]
+        # collocation unknowns in terms of the first point: δZ = g + G δz0
+        rhs = np.concatenate([values[:, :, :n_colloc, None], a_first], axis=3)
+        solved = -_solve(a_colloc, rhs)
+        g, big_g = solved[..., 0], solved[..., 1:]
+        # continuity: δz0[i+1] - M[i] δz0[i] = m[i], cyclic: one sparse-banded system in the
+        # first points, solved densely (k * n_states unknowns) to keep the loop in LAPACK
+        transfer = l_first + l_colloc @ big_g
+        offset = values[:, :, n_colloc:] + np.einsum("bkij,bkj->bki", l_colloc, g)
+        chained = np.zeros((b, k, nz, k, nz))
+        index = np.arange(k)
+        chained[:, index, :, index, :] = np.eye(nz)
+        chained[:, (index + 1) % k, :, index, :] = -transfer.transpose(1, 0, 2, 3)
+        starts = _solve(chained.reshape(b, k * nz, k * nz),
+                        np.roll(offset, 1, axis=1).reshape(b, k * nz, 1)).reshape(b, k, nz)
+        colloc = g + np.einsum("bkij,bkj->bki", big_g, starts)
+        step = np.concatenate([starts[:, :, None, :],
+                               colloc.reshape(b, k, -1, nz)], axis=2)
+        return step
+
+
+def _solve(a, b):
+    """``np.linalg.solve`` on stacked systems; a singular one gets NaN (that orbit's Newton
+    then stops, unconverged) instead of failing the whole batch."""
+    try:
+        return np.linalg.solve(a, b)
+    except np.linalg.LinAlgError:
+        out = np.full(np.broadcast_shapes(a.shape[:-2], b.shape[:-2]) + b.shape[-2:], np.nan)
+        a, b = np.broadcast_to(a, out.shape[:-2] + a.shape[-2:]), np.broadcast_to(b, out.shape)
+        for index in np.ndindex(out.shape[:-2]):
+            try:
+                out[index] = np.linalg.solve(a[index], b[index])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    """What :meth:`PeriodicCollocation.solve` found, per orbit of the batch.
+
+    Attributes
+    ----------
+    w : ndarray, shape (batch, intervals, degree + 1, n_states)
+        Final scaled states.
+    converged : ndarray of bool, shape (batch,)
+    residual : ndarray, shape (batch,)
+        ``max |residual|`` at the final iterate (scaled, dimensionless).
+    iterations : ndarray of int, shape (batch,)
+    """
+
+    w: np.ndarray
+    converged: np.ndarray
+    residual: np.ndarray
+    iterations: np.ndarray

@@ -92,8 +92,11 @@ class Waveforms:
 
 
 @functools.lru_cache(maxsize=None)
-def _quantities(model) -> ca.Function:
-    """Everything the metrics need at one point, from the state, force and parameters."""
+def _quantities(model):
+    """Everything the metrics need at one time, from the state, force and parameters:
+    :data:`QUANTITIES`, batched and compiled."""
+    from .compiled import Batched
+
     n = model.n_coordinates
     z = ca.SX.sym("z", model.n_states)
     force = ca.SX.sym("muscle_force")
@@ -103,135 +106,256 @@ def _quantities(model) -> ca.Function:
     f = model.functions
     out = ca.vertcat(*f["energies"](q, v, p), *f["powers"](q, v, a, force, p),
                      f["aero_force"](q, v, p))
-    return ca.Function("quantities", [z, force, p], [out])
-
-
-@functools.lru_cache(maxsize=256)
-def _batched(model, size: int) -> ca.Function:
-    return _quantities(model).map(size)
+    return Batched(ca.Function("quantities", [z, force, p], [out]))
 
 
 QUANTITIES = ("kinetic", "thorax_pe", "wing_pe", "power", "drag_power", "truncation_power",
               "aero")
 
 
-def _evaluate(orbit: Orbit, tau: np.ndarray) -> dict[str, np.ndarray]:
-    """Every quantity at normalised times ``tau``."""
-    model, params = orbit.model, orbit.params
-    tau = np.atleast_1d(tau)
-    z = orbit.evaluate(tau * orbit.period)
-    force = orbit.force(tau * orbit.period)
-    p = model.parameter_vector(params)
-    values = np.array(_batched(model, tau.size)(z.T, force[None, :], p))
-    out = dict(zip(QUANTITIES, values))
-    n = model.n_coordinates
-    out["x"] = z[:, 0]
-    out["tip"] = z[:, 1:n] @ model.tip_deflection(params) if model.n_modes else \
-        np.zeros(tau.size)
-    out["force"] = force
-    return out
+class _Batch:
+    """Orbits of one model and mesh shape, evaluated together (each with its own offset,
+    period and parameters)."""
+
+    def __init__(self, orbits):
+        first = orbits[0]
+        self.orbits = orbits
+        self.model = first.model
+        self.mesh = first.mesh
+        for orbit in orbits:
+            if orbit.model is not self.model or (orbit.mesh.intervals, orbit.mesh.degree,
+                                                 orbit.mesh.scheme) != (
+                    self.mesh.intervals, self.mesh.degree, self.mesh.scheme):
+                raise ValueError("orbits evaluated together need one model and one mesh shape")
+        self.points = np.stack([o.points for o in orbits])  # (B, K, d+1, nz)
+        self.offset = np.array([o.mesh.offset for o in orbits])
+        self.period = np.array([o.period for o in orbits])
+        self.amplitude = np.array([o.params.force_amplitude for o in orbits])
+        self.p = np.stack([self.model.parameter_vector(o.params) for o in orbits])
+        n = self.model.n_modes
+        self.tip = np.stack([self.model.tip_deflection(o.params) for o in orbits]) if n else \
+            np.zeros((len(orbits), 0))
+
+    def __len__(self):
+        return len(self.orbits)
+
+    def states(self, which, tau):
+        """States of orbits ``which`` (int array) at normalised times ``tau`` (same shape)."""
+        k = self.mesh.intervals
+        local = np.mod(tau - self.offset[which], 1.0) * k
+        index = np.minimum(local.astype(int), k - 1)
+        basis = self.mesh.basis((local - index).ravel()).reshape(*tau.shape, -1)
+        return np.einsum("...r,...rs->...s", basis, self.points[which, index])
+
+    def evaluate(self, which, tau) -> dict[str, np.ndarray]:
+        """Every quantity of orbits ``which`` at normalised times ``tau`` (arrays of one
+        shape); see :data:`QUANTITIES`, plus ``x``, ``tip`` and ``force``."""
+        which, tau = np.broadcast_arrays(np.asarray(which), np.asarray(tau, dtype=float))
+        return self._quantities(which, tau, self.states(which, tau))
+
+    def on_intervals(self, local) -> dict[str, np.ndarray]:
+        """Every quantity at the same points ``local`` ∈ [0, 1) of every mesh interval of
+        every orbit: arrays (B, intervals · len(local)), interval by interval."""
+        b, k = len(self), self.mesh.intervals
+        local = np.asarray(local, dtype=float)
+        z = self.mesh.basis(local) @ self.points  # (B, K, len(local), n_states)
+        tau = self.offset[:, None, None] + (np.arange(k)[None, :, None] + local) / k
+        out = self._quantities(np.arange(b)[:, None, None], tau, z, self.p)
+        return {key: value.reshape(b, -1) for key, value in out.items()}
+
+    def _quantities(self, which, tau, z, p=None):
+        """``p``: the parameter vectors, one row per point, or per orbit when the points
+        come orbit by orbit in equal numbers."""
+        force = self.amplitude[which] * np.sin(2 * np.pi * tau)
+        if p is None:
+            p = self.p[np.broadcast_to(which, tau.shape).ravel()]
+        (values,) = _quantities(self.model)(z.reshape(-1, z.shape[-1]), force.reshape(-1, 1),
+                                            p)
+        out = {name: values[:, i].reshape(tau.shape) for i, name in enumerate(QUANTITIES)}
+        n = self.model.n_coordinates
+        out["x"] = z[..., 0]
+        tip = self.tip[np.broadcast_to(which, tau.shape)]
+        out["tip"] = np.sum(z[..., 1:n] * tip, axis=-1)
+        out["force"] = force
+        return out
 
 
 def waveforms(orbit: Orbit, *, samples: int = 400) -> Waveforms:
-    """The orbit's time series over one period, ``samples`` uniform times from t = 0."""
+    """The orbit's time series over one period, ``samples`` uniform times from t = 0.
+
+    Parameters
+    ----------
+    orbit : flapsim.steady.Orbit
+        A steady state.
+    samples : int
+        Number of uniform samples over the period.
+
+    Returns
+    -------
+    Waveforms
+        SI units.
+    """
     tau = np.arange(samples) / samples
-    e = _evaluate(orbit, tau)
+    e = _Batch([orbit]).evaluate(np.zeros(samples, dtype=int), tau)
     return Waveforms(tau * orbit.period, e["x"], e["tip"], e["force"], e["power"], e["aero"],
                      e["kinetic"], e["thorax_pe"], e["wing_pe"])
 
 
-def _peak(values: np.ndarray) -> float:
-    """Largest value of a periodic, uniformly sampled signal, refined by a parabola."""
-    i = int(np.argmax(values))
-    left, mid, right = values[i - 1], values[i], values[(i + 1) % values.size]
+def _peak(values: np.ndarray) -> np.ndarray:
+    """Largest value of each row of periodic, uniformly sampled signals, refined by a
+    parabola through the largest sample and its neighbours."""
+    i = np.argmax(values, axis=1)
+    rows = np.arange(values.shape[0])
+    n = values.shape[1]
+    left, mid, right = values[rows, i - 1], values[rows, i], values[rows, (i + 1) % n]
     curvature = left - 2 * mid + right
-    if curvature >= 0:
-        return float(mid)
-    return float(mid - (right - left) ** 2 / (8 * curvature))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        refined = mid - (right - left) ** 2 / (8 * curvature)
+    return np.where(curvature < 0, refined, mid)
 
 
-def _integrals(orbit: Orbit, dense: dict, keys_abs, keys_plain) -> dict[str, float]:
-    """∫ over one period (s) by Gauss quadrature on each interval; for absolute values the
-    intervals where the quantity changes sign are split at its roots, so the kinks of |·|
-    are integrated exactly."""
-    k, m = orbit.mesh.intervals, SAMPLES_PER_INTERVAL
-    offset, dt = orbit.mesh.offset, orbit.period / k
+def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np.ndarray]:
+    """∫ over one period (s), per orbit, by Gauss quadrature on each interval; for absolute
+    values the intervals where the quantity changes sign are split at its roots, so the kinks
+    of |·| are integrated exactly."""
+    b, k, m = len(batch), batch.mesh.intervals, SAMPLES_PER_INTERVAL
     nodes = (GAUSS_NODES + 1) / 2
-    gauss = _evaluate(orbit, offset + ((np.arange(k)[:, None] + nodes[None, :]) / k).ravel())
-    out = {key: float(np.sum(gauss[key].reshape(k, -1) @ GAUSS_WEIGHTS) * dt / 2)
+    dt = batch.period / k
+    gauss = batch.on_intervals(nodes)
+    out = {key: gauss[key].reshape(b, k, -1) @ GAUSS_WEIGHTS @ np.ones(k) * dt / 2
            for key in keys_plain}
+    start = batch.offset[:, None] + np.arange(k)[None, :] / k  # (B, K) interval starts
     for key in keys_abs:
-        per_interval = np.abs(gauss[key]).reshape(k, -1) @ GAUSS_WEIGHTS * dt / 2
-        samples = dense[key].reshape(k, m)
-        edges = np.concatenate([samples, np.roll(samples[:, 0], -1)[:, None]], axis=1)
-        interval, j = np.nonzero(np.sign(edges[:, 1:]) * np.sign(edges[:, :-1]) < 0)
-        if interval.size:
-            roots = _roots(orbit, key, offset + (interval + j / m) / k,
-                           offset + (interval + (j + 1) / m) / k,
-                           edges[interval, j], edges[interval, j + 1])
-            for i in np.unique(interval):
-                start = offset + i / k
-                bounds = np.concatenate([[start], np.sort(roots[interval == i]),
-                                         [start + 1 / k]])
-                lo, hi = bounds[:-1], bounds[1:]
-                tau = (lo[:, None] + (hi - lo)[:, None] * nodes[None, :]).ravel()
-                pieces = np.abs(_evaluate(orbit, tau)[key]).reshape(lo.size, -1)
-                per_interval[i] = np.sum(pieces @ GAUSS_WEIGHTS * (hi - lo)) * orbit.period / 2
-        out[key] = float(np.sum(per_interval))
+        per_interval = np.abs(gauss[key]).reshape(b, k, -1) @ GAUSS_WEIGHTS * dt[:, None] / 2
+        samples = dense[key].reshape(b, k, m)
+        edges = np.concatenate([samples, np.roll(samples[:, :, 0], -1, axis=1)[:, :, None]],
+                               axis=2)
+        orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:]) * np.sign(edges[:, :, :-1])
+                                        < 0)
+        if orbit.size:
+            lo = start[orbit, interval] + j / (m * k)
+            floor = 1e-14 * np.max(np.abs(samples), axis=(1, 2))[orbit]
+            roots = _roots(batch, key, orbit, lo, lo + 1 / (m * k), edges[orbit, interval, j],
+                           edges[orbit, interval, j + 1], floor)
+            # split the intervals at the roots: pieces between consecutive sorted bounds
+            cell = orbit * k + interval
+            cells = np.unique(cell)
+            bound_cell = np.concatenate([cells, cells, cell])
+            bound_tau = np.concatenate([start.ravel()[cells], start.ravel()[cells] + 1 / k,
+                                        roots])
+            order = np.lexsort((bound_tau, bound_cell))
+            bound_cell, bound_tau = bound_cell[order], bound_tau[order]
+            same = bound_cell[1:] == bound_cell[:-1]
+            piece_cell = bound_cell[1:][same]
+            lo, hi = bound_tau[:-1][same], bound_tau[1:][same]
+            tau = lo[:, None] + (hi - lo)[:, None] * nodes[None, :]
+            values = np.abs(batch.evaluate((piece_cell // k)[:, None], tau)[key])
+            pieces = values @ GAUSS_WEIGHTS * (hi - lo) * batch.period[piece_cell // k] / 2
+            split = np.zeros(b * k)
+            np.add.at(split, piece_cell, pieces)
+            per_interval.ravel()[cells] = split[cells]
+        out[key] = per_interval.sum(axis=1)
     return out
 
 
-def _roots(orbit: Orbit, key: str, lo, hi, g_lo, g_hi) -> np.ndarray:
-    """Roots of ``key`` in the brackets [lo, hi] (normalised time), by the Illinois method,
-    all brackets at once."""
+def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor) -> np.ndarray:
+    """Roots of ``key`` of orbits ``which`` in the brackets [lo, hi] (normalised time), by
+    the Illinois method, all brackets at once.
+
+    A bracket is done when it is narrower than 1e-8 of a mesh interval or an end's value is
+    below ``floor``: a root misplaced by δ changes ∫|g| by O(g′δ²), 1e-16 of the interval's
+    integral here.
+    """
     g_lo, g_hi = np.asarray(g_lo, float), np.asarray(g_hi, float)
-    for _ in range(40):
-        s = (lo * g_hi - hi * g_lo) / (g_hi - g_lo)
-        g_s = _evaluate(orbit, s)[key]
-        left = np.sign(g_s) == np.sign(g_lo)
-        # Illinois: halve the end value that stays, so both ends keep moving
-        hi, g_hi = np.where(left, hi, s), np.where(left, g_hi / 2, g_s)
-        lo, g_lo = np.where(left, s, lo), np.where(left, g_s, g_lo / 2)
-        if np.all((hi - lo) < 1e-12 / orbit.mesh.intervals):
+    width = 1e-8 / batch.mesh.intervals
+    side = np.zeros(lo.shape, dtype=int)  # which end moved last: -1 lo, +1 hi
+    for _ in range(60):
+        done = ((hi - lo) < width) | (np.minimum(np.abs(g_lo), np.abs(g_hi)) <= floor)
+        if done.all():
             break
+        s = np.where(done, lo, (lo * g_hi - hi * g_lo) / (g_hi - g_lo))
+        g_s = np.where(done, g_lo, batch.evaluate(which, s)[key])
+        moves_hi = (np.sign(g_s) != np.sign(g_lo)) & ~done
+        moves_lo = ~moves_hi & ~done
+        # Illinois: when the same end moves twice running, halve the other end's value
+        g_lo = np.where(moves_hi & (side == 1), g_lo / 2, g_lo)
+        g_hi = np.where(moves_lo & (side == -1), g_hi / 2, g_hi)
+        hi, g_hi = np.where(moves_hi, s, hi), np.where(moves_hi, g_s, g_hi)
+        lo, g_lo = np.where(moves_lo, s, lo), np.where(moves_lo, g_s, g_lo)
+        side = np.where(moves_hi, 1, np.where(moves_lo, -1, side))
     return np.where(np.abs(g_lo) < np.abs(g_hi), lo, hi)
 
 
-def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> float:
-    """Phase (rad, in [0, 2π)) by which ``signal``'s first harmonic lags ``reference``'s."""
-    first = np.fft.rfft(signal)[1]
-    ref = np.fft.rfft(reference)[1]
-    return float(np.mod(np.angle(ref) - np.angle(first), 2 * np.pi))
+def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> np.ndarray:
+    """Phase (rad, in [0, 2π)) by which each row of ``signal``'s first harmonic lags
+    ``reference``'s."""
+    first = np.fft.rfft(signal, axis=1)[:, 1]
+    ref = np.fft.rfft(reference, axis=1)[:, 1]
+    return np.mod(np.angle(ref) - np.angle(first), 2 * np.pi)
 
 
 def metrics(orbit: Orbit) -> Metrics:
-    """The metrics of one steady wingbeat of ``orbit`` (SI units, see :data:`UNITS`)."""
-    k, m = orbit.mesh.intervals, SAMPLES_PER_INTERVAL
-    tau = orbit.mesh.offset + np.arange(k * m) / (k * m)
-    d = _evaluate(orbit, tau)
-    plain = _integrals(orbit, d, (), ("power", "drag_power", "truncation_power"))
-    absolute = _integrals(orbit, d, ("power", "aero"), ())
-    period = orbit.period
+    """The metrics of one steady wingbeat.
+
+    Parameters
+    ----------
+    orbit : flapsim.steady.Orbit
+        A steady state.
+
+    Returns
+    -------
+    Metrics
+        SI units, see :data:`UNITS`.
+    """
+    return metrics_of([orbit])[0]
+
+
+def metrics_of(orbits) -> list[Metrics]:
+    """The metrics of many steady wingbeats of one model and mesh shape, evaluated together
+    (much faster per orbit than :func:`metrics` one by one; the same numbers).
+
+    Parameters
+    ----------
+    orbits : sequence of flapsim.steady.Orbit
+        Steady states of one :class:`~flapsim.model.Model` on meshes of one shape (their
+        offsets, periods and parameters may differ).
+
+    Returns
+    -------
+    list of Metrics
+        One per orbit, in order; SI units, see :data:`UNITS`.
+    """
+    orbits = list(orbits)
+    if not orbits:
+        return []
+    batch = _Batch(orbits)
+    m = SAMPLES_PER_INTERVAL
+    d = batch.on_intervals(np.arange(m) / m)
+    plain = _integrals(batch, d, (), ("power", "drag_power", "truncation_power"))
+    absolute = _integrals(batch, d, ("power", "aero"), ())
     potential = d["thorax_pe"] + d["wing_pe"]
     net = plain["power"] + plain["drag_power"] + plain["truncation_power"]
-    model, params = orbit.model, orbit.params
-    return Metrics(
+    model = batch.model
+    columns = dict(
         thorax_amplitude=(_peak(d["x"]) + _peak(-d["x"])) / 2,
         wingtip_amplitude=(_peak(d["tip"]) + _peak(-d["tip"])) / 2,
         energy_input=absolute["power"],
         peak_power=_peak(d["power"]),
-        mean_power=plain["power"] / period,
-        peak_aero_force=max(_peak(d["aero"]), _peak(-d["aero"])),
-        mean_rectified_aero_force=absolute["aero"] / period,
+        mean_power=plain["power"] / batch.period,
+        peak_aero_force=np.maximum(_peak(d["aero"]), _peak(-d["aero"])),
+        mean_rectified_aero_force=absolute["aero"] / batch.period,
         potential_energy_max=_peak(potential),
         potential_energy_min=-_peak(-potential),
         thorax_potential_energy_max=_peak(d["thorax_pe"]),
         wing_potential_energy_max=_peak(d["wing_pe"]),
         kinetic_energy_max=_peak(d["kinetic"]),
         dissipated_energy=-plain["drag_power"],
-        energy_balance_residual=abs(net) / absolute["power"],
+        energy_balance_residual=np.abs(net) / absolute["power"],
         thorax_phase_lag=_phase_lag(d["force"], d["x"]),
-        wingtip_phase_lag=_phase_lag(d["x"], d["tip"]) if model.n_modes else float("nan"),
-        natural_frequencies=[float(f) for f in model.natural_frequencies(params)],
-        youngs_modulus=model.youngs_modulus(params),
+        wingtip_phase_lag=_phase_lag(d["x"], d["tip"]) if model.n_modes else
+        np.full(len(batch), np.nan),
     )
+    return [Metrics(**{name: float(values[i]) for name, values in columns.items()},
+                    natural_frequencies=[float(f) for f in model.natural_frequencies(o.params)],
+                    youngs_modulus=model.youngs_modulus(o.params))
+            for i, o in enumerate(orbits)]

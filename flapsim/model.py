@@ -162,8 +162,10 @@ class Model:
 
     def natural_frequencies(self, params: Parameters) -> np.ndarray:
         """Linear natural frequencies of the coupled system about rest (Hz), drag left out."""
-        m, k = (np.array(a) for a in self.linearised(np.zeros(self.n_coordinates),
-                                                      self.parameter_vector(params)))
+        return _natural_frequencies(self, self.parameter_vector(params).tobytes()).copy()
+
+    def _natural_frequencies(self, p: np.ndarray) -> np.ndarray:
+        m, k = (np.array(a) for a in self.linearised(np.zeros(self.n_coordinates), p))
         eigenvalues = scipy.linalg.eigh(k, m, eigvals_only=True)
         return np.sqrt(np.clip(eigenvalues, 0, None)) / (2 * np.pi)
 
@@ -186,6 +188,12 @@ class Model:
 @functools.lru_cache(maxsize=4096)
 def _parameter_vector(model: Model, params: Parameters) -> np.ndarray:
     return model._fill(params)
+
+
+@functools.lru_cache(maxsize=4096)
+def _natural_frequencies(model: Model, p: bytes) -> np.ndarray:
+    # keyed by the parameter vector: a frequency sweep shares one (the force is an input)
+    return model._natural_frequencies(np.frombuffer(p))
 
 
 @functools.lru_cache(maxsize=None)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .collocation import NEWTON_ABSTOL, Mesh, PeriodicCollocation
+from .collocation import Mesh, PeriodicCollocation
 from .forcing import SineForce
 from .model import Model
 from .parameters import Parameters
@@ -70,7 +70,7 @@ class Orbit:
     points : ndarray, shape (intervals, degree + 1, n_states)
         States at the mesh points in SI (m, m kg^½, m/s, m kg^½/s).
     residual : float
-        Bound on the largest scaled collocation residual at convergence (dimensionless).
+        Largest scaled collocation residual at convergence (dimensionless).
     iterations : int
         Newton iterations the solve took (-1 when unknown).
     """
@@ -152,23 +152,18 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     p = model.parameter_vector(params)
     scale = state_scale(model, params)
     force = SineForce.from_parameters(params)
-    times = mesh.times[:, 1:].ravel()
+    times = mesh.times[:, 1:]
 
     def solve(start, amplitude):
         values = amplitude * np.sin(2 * np.pi * times)
-        args = problem.pack(values, force.period, scale, p)
-        w = np.array(problem.newton(start, args)).ravel()
-        stats = problem.newton.stats()
-        # on success Newton has checked max|residual| <= its abstol; evaluate it only on failure
-        residual = NEWTON_ABSTOL if stats.get("success") else float(
-            problem.residual_norm(w, args))
-        return w, residual, stats.get("iter_count", -1)
+        result = problem.solve(start[None], values[None], force.period, scale[None], p[None])
+        return result.w[0], float(result.residual[0]), int(result.iterations[0])
 
     if warm is not None:
         start = resample(warm, mesh) / scale
     else:
         start = np.zeros(problem.shape)
-    w, residual, iterations = solve(start.ravel(), force.amplitude)
+    w, residual, iterations = solve(start, force.amplitude)
     attempts = [("warm start" if warm is not None else "start from rest", residual)]
     if not residual <= tolerance and fallback:
         w, residual, iterations = _continuation(solve, problem, force.amplitude)
@@ -180,7 +175,7 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
             attempts.append((f"CVODES transient failed ({str(error).splitlines()[0]})",
                              np.inf))
         else:
-            w, residual, iterations = solve(start.ravel(), force.amplitude)
+            w, residual, iterations = solve(start, force.amplitude)
             attempts.append(("start from a CVODES transient", residual))
     if not residual <= tolerance:
         tried = "; ".join(f"{name}: residual {r:.3g}" for name, r in attempts)
@@ -239,8 +234,7 @@ def velocity_reversal(orbit: Orbit) -> float:
 
 
 def _continuation(solve, problem, amplitude, steps=(0.05, 0.2, 0.4, 0.6, 0.8, 1.0)):
-    w = np.zeros(problem.n_unknowns)
-    residual, iterations = np.inf, -1
+    w = np.zeros(problem.shape)
     for s in steps:
         w, residual, iterations = solve(w, s * amplitude)
     return w, residual, iterations

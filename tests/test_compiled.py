@@ -1,0 +1,77 @@
+"""Compiled batched evaluation and the condensed Newton step."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import flapsim
+from flapsim.collocation import Mesh, PeriodicCollocation
+from flapsim.compiled import Batched
+from flapsim.steady import state_scale
+
+
+def _function():
+    x = ca.SX.sym("x", 2)
+    p = ca.SX.sym("p", 3)
+    y = ca.vertcat(p[0] * ca.sin(x[0]) + x[1] ** 2, ca.exp(p[1] * x[1]) / (1 + p[2] ** 2))
+    return ca.Function("f", [x, p], [y, ca.jacobian(y, x)])
+
+
+@pytest.mark.parametrize("compile", [True, False])
+def test_batched_matches_casadi(compile):
+    f = _function()
+    batched = Batched(f, compile=compile)
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(12, 2))
+    p = rng.normal(size=(3, 3))  # each row serves 4 consecutive columns
+    y, jac = batched(x, p)
+    for i in range(12):
+        y_ref, jac_ref = f(x[i], p[i // 4])
+        np.testing.assert_allclose(y[i], np.ravel(y_ref), rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(jac[i], np.ravel(jac_ref, order="F"), rtol=1e-15,
+                                   atol=1e-15)
+    shared, _ = batched(x, p[0])  # one row: shared by all columns
+    np.testing.assert_allclose(shared[5], np.ravel(f(x[5], p[0])[0]), rtol=1e-15)
+
+
+def test_batched_compiles_with_a_compiler_and_falls_back_without(monkeypatch, tmp_path):
+    monkeypatch.setenv("FLAPSIM_CACHE_DIR", str(tmp_path))
+    assert Batched(_function()).compiled
+    assert list((tmp_path / "compiled").glob("*.so"))
+    monkeypatch.setenv("FLAPSIM_COMPILE", "0")
+    assert not Batched(_function()).compiled
+
+
+def test_batched_rejects_inconsistent_inputs():
+    batched = Batched(_function())
+    with pytest.raises(ValueError, match="3 entries per column"):
+        batched(np.zeros((4, 2)), np.zeros((4, 2)))
+    with pytest.raises(ValueError, match="does not divide 4 columns"):
+        batched(np.zeros((4, 2)), np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("n_modes", [0, 1])
+def test_condensed_newton_step_equals_the_dense_solve(n_modes):
+    """The interval-by-interval elimination solves the same linear system as a dense LU of
+    the whole-orbit Jacobian."""
+    model = flapsim.model(n_modes)
+    params = flapsim.hawkmoth()
+    mesh = Mesh(intervals=6, degree=3)
+    problem = PeriodicCollocation(model, mesh)
+    rng = np.random.default_rng(n_modes)
+    w = rng.normal(scale=0.3, size=problem.shape)
+    force = params.force_amplitude * np.sin(2 * np.pi * mesh.times[:, 1:])
+    scale = state_scale(model, params)
+    p = model.parameter_vector(params)
+
+    values, jacobian = problem._evaluate(w[None], force[None], np.array([1 / 25]),
+                                         scale[None], p[None])
+    step = problem._newton_step(values, jacobian)[0]
+
+    symbol = ca.SX.sym("w", problem.n_unknowns)
+    residual = problem.residual(symbol, force.ravel(), 1 / 25, scale, p)
+    dense = ca.Function("dense", [symbol], [residual, ca.jacobian(residual, symbol)])
+    r, j = (np.array(a) for a in dense(w.ravel()))
+    np.testing.assert_allclose(values.ravel(), r.ravel(), rtol=1e-13, atol=1e-14)
+    expected = np.linalg.solve(j, -r.ravel())
+    np.testing.assert_allclose(step.ravel(), expected, rtol=1e-9, atol=1e-12)
