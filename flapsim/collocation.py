@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .compiled import solve as _solve_stack
 from .model import Model
 
 SCHEMES = ("legendre", "radau")
@@ -175,7 +176,7 @@ class PeriodicCollocation:
                                     names, ["residual"])
         self._interval_jacobian = ca.Function(
             "interval_jacobian", [z, following, force, period, scale, p],
-            [residual, ca.jacobian(residual, z)])
+            [residual, ca.jacobian(residual, z), ca.jacobian(residual, force)])
 
         w = ca.SX.sym("w", self.n_unknowns)
         forces = ca.SX.sym("muscle_force", k * d)
@@ -195,22 +196,32 @@ class PeriodicCollocation:
 
         return Batched(self._interval_jacobian)
 
-    def solve(self, start, force, period, scale, p, *, abstol: float = NEWTON_ABSTOL,
-              max_iter: int = 30) -> NewtonResult:
+    def solve(self, start, force, period, scale, p, *, phase_times=None, phase_interval=None,
+              abstol: float = NEWTON_ABSTOL, max_iter: int = 30) -> NewtonResult:
         """Newton's method on a batch of orbits, with the linear system condensed.
 
         Parameters
         ----------
         start : ndarray, shape (batch, intervals, degree + 1, n_states)
             Initial scaled states.
-        force : ndarray, shape (batch, intervals, degree)
-            Muscle force at the collocation points (N).
+        force : ndarray, shape (batch, intervals, degree), or (batch,) with ``phase_times``
+            Muscle force at the collocation points (N); with ``phase_times``, the force
+            amplitudes F0 (N).
         period : ndarray, shape (batch,)
             Periods (s).
         scale : ndarray, shape (batch, n_states)
             Scale of each state (SI units of the state).
         p : ndarray, shape (batch, n_parameters)
             The model's parameter vectors (SI).
+        phase_times : ndarray, shape (batch, intervals, degree), optional
+            Make the forcing phase an unknown: the force at the collocation points is
+            ``F0 sin(2π (phase_times + shift))``, with the normalised-time ``shift`` found
+            together with the states so that the thorax velocity vanishes at the first point
+            of interval ``phase_interval``.  This puts a mesh point on a stroke reversal,
+            where the drag has a kink, in the same solve (see :class:`Mesh`).
+        phase_interval : ndarray of int, shape (batch,), optional
+            With ``phase_times``: the interval whose first point the reversal is pinned to,
+            the one nearest the start's reversal (default 0).
         abstol : float
             Converged when ``max |residual| <= abstol`` (scaled, dimensionless).
         max_iter : int
@@ -224,97 +235,150 @@ class PeriodicCollocation:
         -----
         Each interval's collocation unknowns are eliminated in terms of its first point; the
         continuity conditions then chain the first points through the intervals, and
-        periodicity closes the chain: one cyclic system of ``intervals × n_states`` unknowns
-        per orbit.  An
-        orbit stops iterating once it has converged; one that has not after ``max_iter``
-        iterations, or whose iterate stops being finite, is reported unconverged.
+        periodicity closes the chain with one ``n_states``-square solve per orbit (bordered
+        by the phase condition when the phase is free; the chain's product is the discrete
+        monodromy matrix, returned for stability).  An orbit stops iterating once it has
+        converged; one that has not after ``max_iter`` iterations, or whose iterate stops
+        being finite, is reported unconverged.
         """
         k, d1, nz = self.shape
         w = np.array(start, dtype=float).reshape(-1, k, d1, nz)
         b = w.shape[0]
-        force = np.asarray(force, dtype=float).reshape(b, k, d1 - 1)
+        free = phase_times is not None
+        if free:
+            amplitude = np.broadcast_to(np.asarray(force, dtype=float), (b,))[:, None, None]
+            times = np.asarray(phase_times, dtype=float).reshape(b, k, d1 - 1)
+        else:
+            fixed = np.asarray(force, dtype=float).reshape(b, k, d1 - 1)
         period = np.broadcast_to(np.asarray(period, dtype=float), (b,))
         scale = np.broadcast_to(np.asarray(scale, dtype=float), (b, nz))
         p = np.asarray(p, dtype=float).reshape(b, -1)
+        shift = np.zeros(b)
         residual = np.full(b, np.inf)
         iterations = np.zeros(b, dtype=int)
         converged = np.zeros(b, dtype=bool)
+        monodromy = np.full((b, nz, nz), np.nan)
+        velocity = self.model.n_coordinates  # the thorax velocity's index in the state
+        pinned = np.zeros(b, dtype=int) if phase_interval is None else \
+            np.asarray(phase_interval, dtype=int).reshape(b) % k
         active = np.arange(b)
-        for iteration in range(max_iter + 1):
-            values, jacobian = self._evaluate(w[active], force[active], period[active],
-                                              scale[active], p[active])
-            norm = np.max(np.abs(values.reshape(active.size, -1)), axis=1)
-            residual[active] = norm
-            done = norm <= abstol
-            finite = np.isfinite(norm)
-            converged[active[done]] = True
-            step = self._newton_step(values, jacobian)
-            keep = ~done & finite & (iteration < max_iter)
-            if not keep.any():
-                break
-            active, step = active[keep], step[keep]
-            w[active] += step
-            iterations[active] += 1
-        return NewtonResult(w, converged, residual, iterations)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging iterate stops
+            for iteration in range(max_iter + 1):
+                if free:
+                    angle = 2 * np.pi * (times[active] + shift[active, None, None])
+                    force = amplitude[active] * np.sin(angle)
+                else:
+                    force = fixed[active]
+                values, jacobian, by_force = self._evaluate(w[active], force, period[active],
+                                                            scale[active], p[active])
+                norm = np.max(np.abs(values.reshape(active.size, -1)), axis=1)
+                if free:
+                    phase = w[active, pinned[active], 0, velocity]
+                    norm = np.maximum(norm, np.abs(phase))
+                    rate = 2 * np.pi * amplitude[active] * np.cos(angle)  # dF/dshift (N)
+                    column = np.einsum("bkrj,bkj->bkr", by_force, rate)
+                    step, d_shift, chain = self._newton_step(values, jacobian, column, phase,
+                                                             pinned[active])
+                else:
+                    step, _, chain = self._newton_step(values, jacobian)
+                residual[active] = norm
+                done = norm <= abstol
+                converged[active[done]] = True
+                monodromy[active[done]] = chain[done]
+                keep = ~done & np.isfinite(norm) & (iteration < max_iter)
+                if not keep.any():
+                    break
+                active, step = active[keep], step[keep]
+                w[active] += step
+                if free:
+                    shift[active] += d_shift[keep]
+                iterations[active] += 1
+        return NewtonResult(w, converged, residual, iterations, monodromy, shift)
 
     def _evaluate(self, w, force, period, scale, p):
-        """Residuals (batch, intervals, rows) and Jacobians (batch, intervals, rows, cols)."""
+        """Residuals (batch, intervals, rows) and their Jacobians in the interval's states
+        (batch, intervals, rows, cols) and force samples (batch, intervals, rows, degree)."""
         b, k, d1, nz = w.shape
         rows = (d1 - 1) * nz + nz
         following = np.roll(w[:, :, 0, :], -1, axis=1)
-        per_interval = lambda a: np.repeat(a, k, axis=0)  # noqa: E731
-        values, jacobian = self.jacobian(w.reshape(b * k, -1), following.reshape(b * k, -1),
-                                         force.reshape(b * k, -1),
-                                         per_interval(period[:, None]), per_interval(scale),
-                                         per_interval(p))
+        values, jacobian, by_force = self.jacobian(
+            w.reshape(b * k, -1), following.reshape(b * k, -1), force.reshape(b * k, -1),
+            period[:, None], scale, p)  # per-orbit rows serve all k intervals
         return (values.reshape(b, k, rows),
-                jacobian.reshape(b, k, d1 * nz, rows).transpose(0, 1, 3, 2))
+                jacobian.reshape(b, k, d1 * nz, rows).transpose(0, 1, 3, 2),
+                by_force.reshape(b, k, d1 - 1, rows).transpose(0, 1, 3, 2))
 
-    def _newton_step(self, values, jacobian):
-        """Solve ``J step = -residual`` for each orbit.  (The product of the ``transfer``
-        matrices round the orbit is the discrete monodromy matrix: Floquet analysis can take
-        it from here.)"""
+    def _newton_step(self, values, jacobian, column=None, phase=None, pinned=None):
+        """Solve ``J step = -residual`` for each orbit.
+
+        With ``column`` (∂residual/∂shift, (batch, intervals, rows)), ``phase`` (the thorax
+        velocity at the first point of interval ``pinned``, (batch,)) the forcing shift is
+        an unknown too, fixed by the phase condition.  Returns the step, the shift's step (or None) and the
+        product of the interval transfer matrices round the orbit (the discrete monodromy
+        matrix).
+        """
         b, k, rows = values.shape
         nz = self.shape[2]
         n_colloc = rows - nz
+        free = column is not None
         a_first = jacobian[:, :, :n_colloc, :nz]
         a_colloc = jacobian[:, :, :n_colloc, nz:]
         l_first = jacobian[:, :, n_colloc:, :nz]
         l_colloc = jacobian[:, :, n_colloc:, nz:]
-        # collocation unknowns in terms of the first point: δZ = g + G δz0
-        rhs = np.concatenate([values[:, :, :n_colloc, None], a_first], axis=3)
-        solved = -_solve(a_colloc, rhs)
-        g, big_g = solved[..., 0], solved[..., 1:]
-        # continuity: δz0[i+1] - M[i] δz0[i] = m[i], cyclic: one sparse-banded system in the
-        # first points, solved densely (k * n_states unknowns) to keep the loop in LAPACK
+        # collocation unknowns in terms of the first point (and the shift):
+        # δZ = g + G δz0 (+ h δshift)
+        known = [values[:, :, :n_colloc, None]] + ([column[:, :, :n_colloc, None]] if free
+                                                    else [])
+        solved = -_solve_stack(a_colloc, np.concatenate(known + [a_first], axis=3))
+        n_known = len(known)
+        g, big_g = solved[..., :n_known], solved[..., n_known:]
+        # continuity: δz0[i+1] = M[i] δz0[i] + m[i] (+ n[i] δshift).  Compose the affine maps
+        # by a prefix scan (log2(intervals) batched products rather than a Python loop),
+        # then close the cycle with periodicity: δz0[k] = δz0[0].
         transfer = l_first + l_colloc @ big_g
-        offset = values[:, :, n_colloc:] + np.einsum("bkij,bkj->bki", l_colloc, g)
-        chained = np.zeros((b, k, nz, k, nz))
-        index = np.arange(k)
-        chained[:, index, :, index, :] = np.eye(nz)
-        chained[:, (index + 1) % k, :, index, :] = -transfer.transpose(1, 0, 2, 3)
-        starts = _solve(chained.reshape(b, k * nz, k * nz),
-                        np.roll(offset, 1, axis=1).reshape(b, k * nz, 1)).reshape(b, k, nz)
-        colloc = g + np.einsum("bkij,bkj->bki", big_g, starts)
+        offset = l_colloc @ g
+        offset[..., 0] += values[:, :, n_colloc:]
+        if free:
+            offset[..., 1] += column[:, :, n_colloc:]
+        span = 1
+        while span < k:
+            later = transfer[:, span:]
+            offset = np.concatenate([offset[:, :span], later @ offset[:, :-span]
+                                     + offset[:, span:]], axis=1)
+            transfer = np.concatenate([transfer[:, :span], later @ transfer[:, :-span]], axis=1)
+            span *= 2
+        monodromy = transfer[:, -1]
+        closing = np.eye(nz) - monodromy
+        if free:
+            # bordered: periodicity [I - Φ, -n_K] [δz0; δshift] = m_K, and the phase condition
+            # on δz0[pinned] = P δz0 + m + n δshift (P, m, n composed up to that interval)
+            velocity = self.model.n_coordinates
+            rows_b = np.arange(b)
+            before = pinned - 1  # -1: the first interval itself (identity, no offset)
+            reach = np.where((before >= 0)[:, None, None], transfer[rows_b, before], np.eye(nz))
+            reach_offset = np.where((before >= 0)[:, None, None], offset[rows_b, before], 0.0)
+            system = np.zeros((b, nz + 1, nz + 1))
+            system[:, :nz, :nz] = closing
+            system[:, :nz, nz] = -offset[:, -1, :, 1]
+            system[:, nz, :nz] = reach[:, velocity, :]
+            system[:, nz, nz] = reach_offset[:, velocity, 1]
+            rhs = np.concatenate([offset[:, -1, :, :1],
+                                  (-phase - reach_offset[:, velocity, 0])[:, None, None]],
+                                 axis=1)
+            unknown = _solve_stack(system, rhs)[..., 0]
+            first, d_shift = unknown[:, :nz], unknown[:, nz]
+            constant = offset[..., 0] + offset[..., 1] * d_shift[:, None, None]
+            local = g[..., 0] + g[..., 1] * d_shift[:, None, None]
+        else:
+            first = _solve_stack(closing, offset[:, -1, :, :1])[..., 0]
+            d_shift = None
+            constant, local = offset[..., 0], g[..., 0]
+        starts = np.concatenate([first[:, None], np.einsum(
+            "bkij,bj->bki", transfer[:, :-1], first) + constant[:, :-1]], axis=1)
+        colloc = local + np.einsum("bkij,bkj->bki", big_g, starts)
         step = np.concatenate([starts[:, :, None, :],
                                colloc.reshape(b, k, -1, nz)], axis=2)
-        return step
-
-
-def _solve(a, b):
-    """``np.linalg.solve`` on stacked systems; a singular one gets NaN (that orbit's Newton
-    then stops, unconverged) instead of failing the whole batch."""
-    try:
-        return np.linalg.solve(a, b)
-    except np.linalg.LinAlgError:
-        out = np.full(np.broadcast_shapes(a.shape[:-2], b.shape[:-2]) + b.shape[-2:], np.nan)
-        a, b = np.broadcast_to(a, out.shape[:-2] + a.shape[-2:]), np.broadcast_to(b, out.shape)
-        for index in np.ndindex(out.shape[:-2]):
-            try:
-                out[index] = np.linalg.solve(a[index], b[index])
-            except np.linalg.LinAlgError:
-                pass
-        return out
+        return step, d_shift, monodromy
 
 
 @dataclass(frozen=True)
@@ -329,9 +393,16 @@ class NewtonResult:
     residual : ndarray, shape (batch,)
         ``max |residual|`` at the final iterate (scaled, dimensionless).
     iterations : ndarray of int, shape (batch,)
+    monodromy : ndarray, shape (batch, n_states, n_states)
+        The discrete monodromy matrix of the converged orbit's linearisation, in scaled
+        states (NaN if unconverged): its eigenvalues are the Floquet multipliers.
+    shift : ndarray, shape (batch,)
+        The forcing shift found with a free phase (normalised time; 0 otherwise).
     """
 
     w: np.ndarray
     converged: np.ndarray
     residual: np.ndarray
     iterations: np.ndarray
+    monodromy: np.ndarray
+    shift: np.ndarray

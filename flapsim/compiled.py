@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Batched", "cache_directory"]
+__all__ = ["Batched", "cache_directory", "solve"]
 
 _LOOP = r"""
 /* flapsim: evaluate the function on n columns; column i of input j starts at
@@ -53,6 +53,103 @@ CASADI_SYMBOL_EXPORT int flapsim_batch(long long n, const double** arg, const lo
 """
 
 
+_SOLVE = r"""
+#include <math.h>
+/* flapsim: solve count dense systems A x = B in place (A: n x n, B: n x nrhs, row-major),
+   Gaussian elimination with partial pivoting; a singular system's B becomes NaN.
+   Returns the number of singular systems. */
+long long flapsim_solve(long long count, long long n, long long nrhs, double* a, double* b) {
+  long long s, i, j, k, p, singular = 0;
+  for (s = 0; s < count; ++s) {
+    double* A = a + s * n * n;
+    double* B = b + s * n * nrhs;
+    int ok = 1;
+    for (k = 0; k < n && ok; ++k) {
+      p = k;
+      for (i = k + 1; i < n; ++i) if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
+      if (!(fabs(A[p * n + k]) > 0)) { ok = 0; break; }
+      if (p != k) {
+        for (j = 0; j < n; ++j) {
+          double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t;
+        }
+        for (j = 0; j < nrhs; ++j) {
+          double t = B[k * nrhs + j]; B[k * nrhs + j] = B[p * nrhs + j]; B[p * nrhs + j] = t;
+        }
+      }
+      for (i = k + 1; i < n; ++i) {
+        double f = A[i * n + k] / A[k * n + k];
+        if (f == 0) continue;
+        for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+        for (j = 0; j < nrhs; ++j) B[i * nrhs + j] -= f * B[k * nrhs + j];
+      }
+    }
+    if (!ok) { for (j = 0; j < n * nrhs; ++j) B[j] = NAN; ++singular; continue; }
+    for (k = n - 1; k >= 0; --k)
+      for (j = 0; j < nrhs; ++j) {
+        double v = B[k * nrhs + j];
+        for (i = k + 1; i < n; ++i) v -= A[k * n + i] * B[i * nrhs + j];
+        B[k * nrhs + j] = v / A[k * n + k];
+      }
+  }
+  return singular;
+}
+"""
+_solver = None
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``x`` with ``a @ x = b`` for stacks of small dense systems.
+
+    Parameters
+    ----------
+    a : ndarray, shape (..., n, n)
+    b : ndarray, shape (..., n, nrhs)
+        Same leading shape as ``a``.
+
+    Returns
+    -------
+    ndarray, shape (..., n, nrhs)
+        NaN for a singular system (``numpy.linalg.solve`` would raise for the whole stack).
+
+    Notes
+    -----
+    Compiled Gaussian elimination with partial pivoting: for the thousands of 10×10 to
+    40×40 systems of a Newton step it is several times faster than ``numpy.linalg.solve``,
+    whose per-matrix overhead dominates at this size (and whose threaded BLAS can slow
+    a busy machine down).  Without a compiler, NumPy solves them.
+    """
+    global _solver
+    if _solver is None:
+        library = _compile(_SOLVE, "flapsim_solve", "-O3")
+        if library is None:
+            _solver = False
+        else:
+            _solver = library.flapsim_solve
+            _solver.restype = ctypes.c_longlong
+            _solver.argtypes = [ctypes.c_longlong] * 3 + [ctypes.c_void_p] * 2
+    shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
+    a = np.array(np.broadcast_to(a, shape + a.shape[-2:]), dtype=float, order="C")
+    x = np.array(np.broadcast_to(b, shape + b.shape[-2:]), dtype=float, order="C")
+    if _solver is False:
+        return _numpy_solve(a, x)
+    n, nrhs = a.shape[-1], x.shape[-1]
+    _solver(int(np.prod(shape, dtype=int)), n, nrhs, a.ctypes.data, x.ctypes.data)
+    return x
+
+
+def _numpy_solve(a, b):
+    try:
+        return np.linalg.solve(a, b)
+    except np.linalg.LinAlgError:  # a singular system: NaN for it alone
+        out = np.full(b.shape, np.nan)
+        for index in np.ndindex(b.shape[:-2]):
+            try:
+                out[index] = np.linalg.solve(a[index], b[index])
+            except np.linalg.LinAlgError:
+                pass
+        return out
+
+
 def cache_directory() -> Path:
     """Where compiled functions are kept: ``$FLAPSIM_CACHE_DIR``, else
     ``$XDG_CACHE_HOME/flapsim`` (default ``~/.cache/flapsim``)."""
@@ -71,13 +168,13 @@ def _compiler() -> str | None:
     return None
 
 
-def _compile(source: str, name: str) -> ctypes.CDLL | None:
+def _compile(source: str, name: str, optimisation: str = "-O1") -> ctypes.CDLL | None:
     """Load the shared library of ``source`` from the cache, compiling it first if needed;
     None if there is no compiler or compilation fails."""
     compiler = _compiler()
     if compiler is None:
         return None
-    digest = hashlib.sha256(source.encode()).hexdigest()[:20]
+    digest = hashlib.sha256((optimisation + source).encode()).hexdigest()[:20]
     directory = cache_directory() / "compiled"
     library = directory / f"{name}_{digest}{'.dll' if sys.platform == 'win32' else '.so'}"
     if not library.exists():
@@ -87,8 +184,7 @@ def _compile(source: str, name: str) -> ctypes.CDLL | None:
                 c_file = Path(work) / f"{name}.c"
                 c_file.write_text(source, encoding="utf-8")
                 built = Path(work) / library.name
-                # -O1: the code is straight-line arithmetic; -O2 takes longer for no gain here
-                subprocess.run([compiler, "-O1", "-shared", "-fPIC", "-o", str(built),
+                subprocess.run([compiler, optimisation, "-shared", "-fPIC", "-o", str(built),
                                 str(c_file), "-lm"], check=True, capture_output=True,
                                timeout=300)
                 os.replace(built, library)  # atomic: concurrent processes may race here
@@ -144,6 +240,7 @@ class Batched:
         source = generator.dump() + _LOOP % {
             "name": name, "n_in": f.n_in(), "n_out": f.n_out(), "n_arg": f.sz_arg(),
             "n_res": f.sz_res(), "sz_iw": f.sz_iw(), "sz_w": f.sz_w()}
+        # -O1: straight-line arithmetic; higher levels take far longer to compile for no gain
         library = _compile(source, name)
         if library is None:
             return None

@@ -7,6 +7,7 @@ so a parameter sweep never re-derives anything.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 from dataclasses import dataclass
@@ -125,8 +126,23 @@ class Model:
         return wing_for(params, n_modes=self.n_modes, n_elements=self.n_elements)
 
     def parameter_vector(self, params: Parameters) -> np.ndarray:
-        """The generated functions' ``p`` for ``params``, in SI units (cached, read-only)."""
-        return _parameter_vector(self, params)
+        """The generated functions' ``p`` for ``params``, in SI units (cached, read-only).
+
+        The forcing (``force_amplitude``, ``frequency``) is not part of it: the muscle force
+        is an input of the generated functions.  So every point of a frequency sweep shares
+        one vector.
+        """
+        key = tuple(getattr(params, name) for name in _NOT_FORCING)
+        vector = self._vectors.get(key)
+        if vector is None:
+            if len(self._vectors) > 4096:
+                self._vectors.clear()
+            vector = self._vectors[key] = self._fill(params)
+        return vector
+
+    @functools.cached_property
+    def _vectors(self) -> dict:
+        return {}
 
     def _fill(self, params: Parameters) -> np.ndarray:
         wing = self.wing(params)
@@ -185,9 +201,9 @@ class Model:
         return float(self.wing(params).beam.youngs_modulus)
 
 
-@functools.lru_cache(maxsize=4096)
-def _parameter_vector(model: Model, params: Parameters) -> np.ndarray:
-    return model._fill(params)
+# the Parameters fields p depends on: all but the forcing
+_NOT_FORCING = tuple(f.name for f in dataclasses.fields(Parameters)
+                     if f.name not in ("force_amplitude", "frequency"))
 
 
 @functools.lru_cache(maxsize=4096)

@@ -93,6 +93,12 @@ class Orbit:
         basis = self.mesh.basis(local)
         return np.einsum("nr,nrs->ns", basis, self.points[index])
 
+    @functools.cached_property
+    def velocity_reversal(self) -> float:
+        """Normalised time in [0, 1) at which the thorax velocity turns from positive to
+        negative: the top of the stroke (see :func:`velocity_reversal`)."""
+        return _velocity_reversal(self)
+
     @property
     def force(self) -> SineForce:
         return SineForce.from_parameters(self.params)
@@ -144,56 +150,205 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     SteadyStateError
         If no attempt converges; it carries the residual.
     """
-    if align and warm is not None:
-        mesh = mesh.aligned(velocity_reversal(warm))
-        if _same_grid(mesh, warm.mesh) and _mesh_distance(mesh, warm.mesh) < ALIGNMENT:
-            mesh = warm.mesh  # already aligned: keep its force samples, Newton starts solved
-    problem = collocation(model, mesh)
-    p = model.parameter_vector(params)
-    scale = state_scale(model, params)
-    force = SineForce.from_parameters(params)
-    times = mesh.times[:, 1:]
-
-    def solve(start, amplitude):
-        values = amplitude * np.sin(2 * np.pi * times)
-        result = problem.solve(start[None], values[None], force.period, scale[None], p[None])
-        return result.w[0], float(result.residual[0]), int(result.iterations[0])
-
     if warm is not None:
-        start = resample(warm, mesh) / scale
+        mesh, start = extrapolate([warm], params, mesh=mesh, align=align)
     else:
-        start = np.zeros(problem.shape)
-    w, residual, iterations = solve(start, force.amplitude)
-    attempts = [("warm start" if warm is not None else "start from rest", residual)]
-    if not residual <= tolerance and fallback:
-        w, residual, iterations = _continuation(solve, problem, force.amplitude)
+        start = np.zeros((mesh.intervals, mesh.degree + 1, model.n_states))
+    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align)
+    if orbit is not None:
+        return orbit
+    attempts = [("warm start" if warm is not None else "start from rest",
+                 _last_residual(model, params, mesh, start))]
+    if fallback:
+        orbit, residual = _continuation(model, params, mesh, tolerance, align)
         attempts.append(("continuation in force_amplitude", residual))
-    if not residual <= tolerance and fallback:
+    if orbit is None and fallback:
         try:
-            start = _transient_start(model, params, mesh) / scale
+            start = _transient_start(model, params, mesh)
         except RuntimeError as error:  # CVODES gave up: report it with the other attempts
             attempts.append((f"CVODES transient failed ({str(error).splitlines()[0]})",
                              np.inf))
         else:
-            w, residual, iterations = solve(start, force.amplitude)
-            attempts.append(("start from a CVODES transient", residual))
-    if not residual <= tolerance:
+            (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance,
+                                  align=align)
+            attempts.append(("start from a CVODES transient",
+                             _last_residual(model, params, mesh, start) if orbit is None
+                             else orbit.residual))
+    if orbit is None:
+        residual = min(r for _, r in attempts)
         tried = "; ".join(f"{name}: residual {r:.3g}" for name, r in attempts)
         raise SteadyStateError(
             f"no periodic orbit found for {model.formulation!r} with {model.n_modes} mode(s) at "
             f"frequency = {params.frequency} Hz, force_amplitude = {params.force_amplitude} N "
             f"({tried}; tolerance {tolerance:g}). Try a finer mesh (more intervals), a warm "
             f"start from a nearby orbit, or check the parameters", residual)
-    points = w.reshape(problem.shape) * scale
-    orbit = Orbit(model, params, mesh, force.period, points, residual, int(iterations))
-    for _ in range(3 if align else 0):
-        aligned = mesh.aligned(velocity_reversal(orbit))
-        if _mesh_distance(aligned, mesh) < ALIGNMENT:
-            break
-        mesh = aligned
-        orbit = steady_state(model, params, mesh=mesh, warm=orbit, tolerance=tolerance,
-                             fallback=False, align=False)
     return orbit
+
+
+def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = TOLERANCE,
+               align: bool = True) -> list[Orbit | None]:
+    """Periodic orbits by Newton from given starts, all at once, without fallbacks.
+
+    Parameters
+    ----------
+    model : Model
+        Equations of motion.
+    params_list : sequence of Parameters
+        Parameters of each orbit (SI).
+    meshes : sequence of Mesh
+        Each orbit's mesh; all of one shape (intervals, degree, scheme), offsets free.
+    starts : sequence of ndarray, shape (intervals, degree + 1, n_states)
+        Initial states at the mesh points (SI).
+    tolerance : float
+        Largest accepted scaled residual (dimensionless).
+    align : bool
+        Re-solve each converged orbit on a mesh shifted onto its thorax velocity reversal
+        until the mesh is within ``ALIGNMENT`` intervals of it (at most 3 times).
+
+    Returns
+    -------
+    list of Orbit or None
+        None where Newton did not converge.
+    """
+    velocity = model.n_coordinates
+    # a start that moves gets the mesh aligned in the same Newton solve (a free forcing
+    # phase); from rest the phase is undefined, so align by re-solving afterwards
+    free = [align and bool(np.any(np.asarray(z)[..., velocity] != 0)) for z in starts]
+    orbits = [None] * len(params_list)
+    for phase in (True, False):
+        # the fixed-phase pass also retries those the free-phase pass did not converge
+        chosen = [i for i, f in enumerate(free) if orbits[i] is None and (f or not phase)]
+        found = _newton_many(model, [params_list[i] for i in chosen],
+                             [meshes[i] for i in chosen], [starts[i] for i in chosen],
+                             tolerance, phase=phase)
+        for i, orbit in zip(chosen, found):
+            orbits[i] = orbit
+    for _ in range(3 if align else 0):
+        redo = []
+        for i, orbit in enumerate(orbits):
+            if orbit is None:
+                continue
+            aligned = orbit.mesh.aligned(velocity_reversal(orbit))
+            if _mesh_distance(aligned, orbit.mesh) >= ALIGNMENT:
+                redo.append((i, aligned, resample(orbit, aligned)))
+        if not redo:
+            break
+        again = _newton_many(model, [params_list[i] for i, _, _ in redo],
+                             [m for _, m, _ in redo], [z for _, _, z in redo], tolerance)
+        for (i, _, _), orbit in zip(redo, again):
+            orbits[i] = orbit
+    return orbits
+
+
+def _newton_many(model, params_list, meshes, starts, tolerance, amplitude_factor=1.0,
+                 residuals=None, phase=False):
+    """One batched Newton solve; Orbit or None per entry (``residuals``, if a list, gets
+    each final residual).  With ``phase`` the forcing phase is free and each orbit's mesh
+    is shifted onto its thorax velocity reversal (see PeriodicCollocation.solve)."""
+    if not params_list:
+        return []
+    problem = collocation(model, meshes[0])
+    if any(not _same_grid(m, meshes[0]) for m in meshes):
+        raise ValueError("orbits solved together need meshes of one shape")
+    scale = np.stack([state_scale(model, p) for p in params_list])
+    amplitude = np.array([amplitude_factor * p.force_amplitude for p in params_list])
+    times = np.stack([m.times[:, 1:] for m in meshes])
+    period = np.array([1 / p.frequency for p in params_list])
+    vectors = np.stack([model.parameter_vector(p) for p in params_list])
+    start = np.stack(starts) / scale[:, None, None, :]
+    if phase:
+        pinned = [_reversal_interval(z[:, 0, model.n_coordinates]) for z in starts]
+        result = problem.solve(start, amplitude, period, scale, vectors, phase_times=times,
+                               phase_interval=pinned)
+    else:
+        force = amplitude[:, None, None] * np.sin(2 * np.pi * times)
+        result = problem.solve(start, force, period, scale, vectors)
+    if residuals is not None:
+        residuals.extend(float(r) for r in result.residual)
+    orbits = []
+    for i, (params, mesh) in enumerate(zip(params_list, meshes)):
+        if not result.residual[i] <= tolerance:
+            orbits.append(None)
+            continue
+        points = result.w[i] * scale[i]
+        if phase:
+            mesh, points = _shifted(mesh, points, result.shift[i])
+        orbits.append(Orbit(model, params, mesh, period[i], points,
+                            float(result.residual[i]), int(result.iterations[i])))
+    return orbits
+
+
+def _reversal_interval(velocity: np.ndarray) -> int:
+    """The interval whose first point is nearest the top of the stroke, from the thorax
+    velocity at the intervals' first points: where it turns from positive to negative."""
+    before, after = np.roll(velocity, 1), np.roll(velocity, -1)
+    candidates = np.nonzero((before > 0) & (after < 0))[0]
+    if candidates.size == 0:
+        return int(np.argmin(np.abs(velocity)))
+    return int(candidates[np.argmin(np.abs(velocity[candidates]))])
+
+
+def _shifted(mesh: Mesh, points: np.ndarray, shift: float) -> tuple[Mesh, np.ndarray]:
+    """The mesh ``shift`` (normalised time) later, its offset back in [0, 1/intervals),
+    with the intervals renumbered to match."""
+    k = mesh.intervals
+    start = mesh.offset + shift
+    whole = int(np.floor(start * k))
+    offset = start - whole / k
+    if not 0.0 <= offset < 1.0 / k:  # rounding at the edge
+        offset = min(max(offset, 0.0), np.nextafter(1.0 / k, 0.0))
+    return dataclasses.replace(mesh, offset=float(offset)), np.roll(points, whole, axis=0)
+
+
+def _last_residual(model, params, mesh, start) -> float:
+    residuals = []
+    _newton_many(model, [params], [mesh], [start], 0.0, residuals=residuals)
+    return residuals[0]
+
+
+def extrapolate(history, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
+                align: bool = True) -> tuple[Mesh, np.ndarray]:
+    """A Newton start for the orbit at ``params`` from orbits found before it.
+
+    Parameters
+    ----------
+    history : sequence of Orbit
+        Earlier orbits of a continuation in frequency, oldest first (at least one).  With
+        one, its states are the start; with two or more, the secant through the last two,
+        in frequency.
+    params : Parameters
+        Where the next orbit is sought (SI).
+    mesh : Mesh
+        The mesh shape to use (its offset is replaced when ``align``).
+    align : bool
+        Put a mesh point on the (extrapolated) thorax velocity reversal.
+
+    Returns
+    -------
+    mesh : Mesh
+    start : ndarray, shape (intervals, degree + 1, n_states)
+        States at the mesh points (SI).
+    """
+    last = history[-1]
+    before = history[-2] if len(history) > 1 else None
+    step = 0.0
+    if before is not None and before.params.frequency != last.params.frequency:
+        step = (params.frequency - last.params.frequency) / (
+            last.params.frequency - before.params.frequency)
+    if align:
+        reversal = velocity_reversal(last)
+        if step:
+            drift = reversal - velocity_reversal(before)
+            reversal += step * (drift - round(drift))  # the shortest way round the period
+        target = mesh.aligned(reversal)
+        if step == 0 and _same_grid(target, last.mesh) and \
+                _mesh_distance(target, last.mesh) < ALIGNMENT:
+            target = last.mesh  # already aligned: keep its force samples, Newton starts solved
+        mesh = target
+    start = resample(last, mesh)
+    if step:
+        start = start + step * (start - resample(before, mesh))
+    return mesh, start
 
 
 def _same_grid(a: Mesh, b: Mesh) -> bool:
@@ -208,7 +363,12 @@ def _mesh_distance(a: Mesh, b: Mesh) -> float:
 
 def velocity_reversal(orbit: Orbit) -> float:
     """Normalised time in [0, 1) at which the thorax velocity turns from positive to
-    negative (the top of the stroke), by bisection on the collocation polynomials."""
+    negative (the top of the stroke), by Newton on the collocation polynomials (cached on
+    the orbit)."""
+    return orbit.velocity_reversal
+
+
+def _velocity_reversal(orbit: Orbit) -> float:
     mesh = orbit.mesh
     velocity = orbit.points[:, :, orbit.model.n_coordinates]  # (intervals, degree + 1)
     following = np.roll(velocity[:, 0], -1)
@@ -233,11 +393,21 @@ def velocity_reversal(orbit: Orbit) -> float:
     return float((mesh.times[i, 0] + s / mesh.intervals) % 1.0)
 
 
-def _continuation(solve, problem, amplitude, steps=(0.05, 0.2, 0.4, 0.6, 0.8, 1.0)):
-    w = np.zeros(problem.shape)
-    for s in steps:
-        w, residual, iterations = solve(w, s * amplitude)
-    return w, residual, iterations
+def _continuation(model, params, mesh, tolerance, align,
+                  steps=(0.05, 0.2, 0.4, 0.6, 0.8, 1.0)):
+    """From rest, raising the force amplitude in steps; (orbit or None, residual)."""
+    start = np.zeros((mesh.intervals, mesh.degree + 1, model.n_states))
+    residuals = []
+    for s in steps[:-1]:
+        residuals.clear()
+        (orbit,) = _newton_many(model, [params], [mesh], [start], np.inf, s, residuals)
+        if orbit is None:  # not even finite
+            return None, residuals[0]
+        start = orbit.points
+    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align)
+    if orbit is None:
+        return None, _last_residual(model, params, mesh, start)
+    return orbit, orbit.residual
 
 
 def _transient_start(model, params, mesh, periods=30):

@@ -42,6 +42,10 @@ SYSTEMS = ("rigid", "flexible")
 FORMATS = (".nc", ".csv")
 #: Halvings of a failed continuation step before a cold start.
 HALVINGS = 3
+#: Continuation runs a worker solves together, in lockstep (a checkpoint after each job).
+LOCKSTEP = 4
+#: Points whose metrics are evaluated together (and checkpointed together) in a lockstep job.
+METRICS_BATCH = 64
 #: Name of the continuation axis.
 CONTINUATION_AXIS = "frequency"
 SIDECAR_SUFFIX = ".partial.jsonl"
@@ -250,38 +254,111 @@ def _orbit_from_state(model, params, state: dict):
                          state["iterations"])
 
 
-def _solve_run(task: _Task, on_record=None) -> list[dict]:
-    """Solve one continuation run; call ``on_record`` with each finished point's record."""
-    from . import model as build_model
+def _solve_runs(tasks, on_record=None) -> list[dict]:
+    """Solve continuation runs of one system in lockstep; call ``on_record`` with each
+    finished point's record.
 
-    model = build_model(_system_modes(task.system, task.n_modes), task.formulation)
-    base = Parameters.from_dict(task.base)
-    previous = None  # the last orbit found in this run (a failed point keeps the one before)
+    The j-th points of all the runs are solved together: one batched Newton from the secant
+    through each run's last two orbits (:func:`flapsim.steady.extrapolate`).  A point whose
+    batched Newton fails is retried on its own (:func:`_solve_point`: halved steps, then a
+    cold start).  Metrics are evaluated, and records passed on, :data:`METRICS_BATCH` points
+    at a time.
+    """
+    from . import model as build_model
+    from .metrics import metrics_of
+
+    first = tasks[0]
+    model = build_model(_system_modes(first.system, first.n_modes), first.formulation)
+    base = [Parameters.from_dict(t.base) for t in tasks]
+    history = [[] for _ in tasks]  # the last orbits found in each run (a failure keeps them)
     records = []
-    for index, values in task.points:
-        params = base.replace(**values)
-        if index in task.done:  # resumed: continue from the stored orbit, as if never stopped
-            if task.done[index] is not None:
-                previous = _orbit_from_state(model, params, task.done[index])
-            continue
-        record = {"index": list(index), "system": task.system, "metrics": None, "failure": ""}
-        try:
-            orbit = _solve_point(model, params, previous)
-            record["metrics"] = _metrics_dict(orbit.metrics())
-            previous = orbit
-            if len(task.points) > 1:  # a continuation run: keep the orbit for a resume
-                record["orbit"] = _orbit_state(orbit)
-        except (RuntimeError, ArithmeticError, ValueError, np.linalg.LinAlgError) as error:
-            record["failure"] = _describe(error) or "failed"
-        records.append(record)
-        if on_record is not None:
-            on_record(record)
+    unfinished = []  # (record, orbit or None) awaiting their metrics, evaluated in batches
+
+    def flush():
+        solved = [(record, orbit) for record, orbit in unfinished if orbit is not None]
+        for (record, _), metrics in zip(solved, metrics_of([o for _, o in solved])):
+            record["metrics"] = _metrics_dict(metrics)
+        for record, _ in unfinished:
+            records.append(record)
+            if on_record is not None:
+                on_record(record)
+        unfinished.clear()
+
+    try:
+        for j in range(max(len(t.points) for t in tasks)):
+            pending = []
+            for r, task in enumerate(tasks):
+                if j >= len(task.points):
+                    continue
+                index, values = task.points[j]
+                params = base[r].replace(**values)
+                if index in task.done:  # resumed: continue from the stored orbit, as if never stopped
+                    if task.done[index] is not None:
+                        history[r] = (history[r] + [_orbit_from_state(model, params,
+                                                                      task.done[index])])[-2:]
+                    continue
+                pending.append((r, index, params))
+            if not pending:
+                continue
+            warm = [(r, index, params) for r, index, params in pending if history[r]]
+            starts = [_steady.extrapolate(history[r], params) for r, _, params in warm]
+            solved = dict(zip([r for r, _, _ in warm], _steady.solve_many(
+                model, [params for _, _, params in warm], [m for m, _ in starts],
+                [z for _, z in starts]))) if warm else {}
+            found, failures = [], {}
+            for r, index, params in pending:
+                orbit = solved.get(r)
+                if orbit is None:
+                    try:
+                        orbit = _solve_point(model, params, history[r][-1] if history[r] else None)
+                    except (RuntimeError, ArithmeticError, ValueError,
+                            np.linalg.LinAlgError) as error:
+                        failures[r] = _describe(error) or "failed"
+                        continue
+                found.append((r, orbit))
+            orbits = dict(found)
+            for r, index, params in pending:
+                record = {"index": list(index), "system": tasks[r].system, "metrics": None,
+                          "failure": failures.get(r, "")}
+                if r in orbits:
+                    history[r] = (history[r] + [orbits[r]])[-2:]
+                    if len(tasks[r].points) > 1:  # a continuation run: keep the orbit for a resume
+                        record["orbit"] = _orbit_state(orbits[r])
+                unfinished.append((record, orbits.get(r)))
+            if len(unfinished) >= METRICS_BATCH:
+                flush()
+    except BaseException:  # interrupted: keep the points finished so far
+        flush()
+        raise
+    flush()
     return records
 
 
-def _run_worker(task: _Task) -> list[dict]:
-    """Process-pool entry point: solve one run in a worker, return its records."""
-    return _solve_run(task)
+def _warm_up(task: _Task) -> None:
+    """Build (and compile) what solving ``task`` needs, once, in this process."""
+    from . import model as build_model
+    from .metrics import metrics_of
+
+    model = build_model(_system_modes(task.system, task.n_modes), task.formulation)
+    try:
+        metrics_of([_steady.steady_state(model, Parameters.from_dict(task.base).replace(
+            **task.points[0][1]))])
+    except (RuntimeError, ArithmeticError, ValueError):
+        pass  # the point itself will report it
+
+
+def _run_worker(tasks) -> list[dict]:
+    """Process-pool entry point: solve runs in a worker, return their records."""
+    return _solve_runs(tasks)
+
+
+def _jobs(tasks, size: int):
+    """Tasks grouped into lockstep jobs: runs of one system, at most ``size`` at a time."""
+    by_system = {}
+    for task in tasks:
+        by_system.setdefault((task.system, task.n_modes, task.formulation), []).append(task)
+    return [group[i:i + size] for group in by_system.values()
+            for i in range(0, len(group), size)]
 
 
 # -- checkpoints ------------------------------------------------------------------------------
@@ -389,10 +466,12 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
         Show a tqdm progress bar over the points on stderr.  Default: when stderr is a
         terminal.
     workers : int, optional
-        Processes that solve independent continuation runs (one per combination of the
-        non-frequency axis values and system).  Default ``min(2, os.cpu_count())``;
-        ``1`` solves in this process and checkpoints after every point, more checkpoint
-        after every run.
+        Processes that solve the continuation runs (one per combination of the
+        non-frequency axis values and system).  Runs of one system are solved in lockstep,
+        the j-th points of all of them in one batched Newton and one batched metrics
+        evaluation.  Default ``min(2, os.cpu_count())``; ``1`` solves in this process and
+        checkpoints after every point; more hand the workers jobs of up to
+        :data:`LOCKSTEP` runs and checkpoint after every job.
 
     Returns
     -------
@@ -481,12 +560,15 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
             sidecar.open(loaded)
         for record in records:
             record.pop("orbit", None)  # only the sidecar keeps the orbits
-        if workers > 1 and len(todo) > 1:
+        jobs = _jobs(todo, LOCKSTEP if workers > 1 else len(todo) or 1)
+        if workers > 1 and len(jobs) > 1:
+            for job in {(j[0].system, j[0].n_modes, j[0].formulation): j for j in jobs}.values():
+                _warm_up(job[0])  # load and compile in the parent: forked workers inherit it
             # the platform's default start method: fork on Linux (no __main__ guard needed
             # in scripts), spawn on macOS and Windows
             with concurrent.futures.ProcessPoolExecutor(
-                    max_workers=min(workers, len(todo))) as pool:
-                futures = [pool.submit(_run_worker, task) for task in todo]
+                    max_workers=min(workers, len(jobs))) as pool:
+                futures = [pool.submit(_run_worker, job) for job in jobs]
                 try:
                     for future in concurrent.futures.as_completed(futures):
                         for record in future.result():
@@ -496,8 +578,8 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
                         future.cancel()
                     raise
         else:
-            for task in todo:
-                _solve_run(task, on_record=finish)
+            for job in jobs:
+                _solve_runs(job, on_record=finish)
     finally:
         if bar is not None:
             bar.close()

@@ -10,6 +10,7 @@ model, together with the span integrals of those shapes.
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 from dataclasses import dataclass, replace
@@ -65,6 +66,11 @@ def _integer(owner: str, name: str, value, lo: int, hi: int | None = None) -> in
     return n
 
 
+@functools.lru_cache(maxsize=None)
+def _leggauss(n_points: int):
+    return np.polynomial.legendre.leggauss(n_points)
+
+
 def _gauss_on_elements(length: float, n_elements: int, n_points: int):
     """Gauss–Legendre points on every element of the uniform mesh.
 
@@ -77,7 +83,7 @@ def _gauss_on_elements(length: float, n_elements: int, n_points: int):
     dy : ndarray, shape (n_points,)
         Quadrature weights (m), identical for every element.
     """
-    x, w = np.polynomial.legendre.leggauss(n_points)
+    x, w = _leggauss(n_points)
     xi = 0.5 * (x + 1.0)
     c = length / n_elements
     y = c * (np.arange(n_elements)[:, None] + xi)

@@ -64,9 +64,9 @@ def test_condensed_newton_step_equals_the_dense_solve(n_modes):
     scale = state_scale(model, params)
     p = model.parameter_vector(params)
 
-    values, jacobian = problem._evaluate(w[None], force[None], np.array([1 / 25]),
-                                         scale[None], p[None])
-    step = problem._newton_step(values, jacobian)[0]
+    values, jacobian, _ = problem._evaluate(w[None], force[None], np.array([1 / 25]),
+                                            scale[None], p[None])
+    step = problem._newton_step(values, jacobian)[0][0]
 
     symbol = ca.SX.sym("w", problem.n_unknowns)
     residual = problem.residual(symbol, force.ravel(), 1 / 25, scale, p)
@@ -75,3 +75,23 @@ def test_condensed_newton_step_equals_the_dense_solve(n_modes):
     np.testing.assert_allclose(values.ravel(), r.ravel(), rtol=1e-13, atol=1e-14)
     expected = np.linalg.solve(j, -r.ravel())
     np.testing.assert_allclose(step.ravel(), expected, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("n_modes", [0, 1])
+def test_free_phase_newton_lands_a_mesh_point_on_the_reversal(n_modes):
+    """Warm from a neighbouring frequency with the forcing phase free: one solve puts a mesh
+    point on the thorax velocity reversal, and the orbit is the cold solve's."""
+    from flapsim import steady
+
+    model = flapsim.model(n_modes)
+    params = flapsim.hawkmoth()
+    cold = steady.steady_state(model, params)
+    near = steady.steady_state(model, params.replace(frequency=24.5))
+    mesh, start = steady.extrapolate([near], params)
+    (orbit,) = steady._newton_many(model, [params], [mesh], [start], 1e-9, phase=True)
+    velocity = orbit.points[:, 0, model.n_coordinates]
+    scale = state_scale(model, params)[model.n_coordinates]
+    assert np.min(np.abs(velocity)) / scale < 1e-10
+    gap = (steady.velocity_reversal(orbit) - orbit.mesh.offset) * orbit.mesh.intervals % 1
+    assert min(gap, 1 - gap) < 1e-8  # in intervals
+    assert orbit.metrics().energy_input == pytest.approx(cold.metrics().energy_input, rel=1e-9)

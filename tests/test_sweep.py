@@ -13,7 +13,7 @@ import xarray as xr
 import flapsim
 from flapsim import steady
 from flapsim.parameters import ParameterError
-from flapsim.steady import SteadyStateError, steady_state
+from flapsim.steady import SteadyStateError, solve_many, steady_state
 from flapsim.sweep import Axis, parse_axis, sweep
 
 FREQUENCIES = (24.0, 25.0, 26.0)
@@ -34,21 +34,38 @@ def reference():
 
 
 def counting(monkeypatch, *, fail_at=None, interrupt_at=None):
-    """Wrap steady_state; record the frequency of every top-level call (inner alignment
-    re-solves pass align=False and are not counted)."""
+    """Wrap the solvers a sweep calls (``solve_many`` for the batched warm starts,
+    ``steady_state`` for retries and cold starts); record the frequency of every point each
+    top-level call solves (the calls they make inside are not counted)."""
     calls = []
-    original = steady_state  # the real solver, also when an earlier wrapper is in place
+    depth = [0]
+    original_steady, original_many = steady_state, solve_many  # the real solvers
 
-    def wrapped(model, params, **kwargs):
-        if kwargs.get("align", True):
-            calls.append(params.frequency)
-            if params.frequency == interrupt_at:
-                raise KeyboardInterrupt
-            if params.frequency == fail_at:
-                raise SteadyStateError("x", 1.0)
-        return original(model, params, **kwargs)
+    def attempt(params):
+        calls.append(params.frequency)
+        if params.frequency == interrupt_at:
+            raise KeyboardInterrupt
+        return params.frequency == fail_at
 
-    monkeypatch.setattr(steady, "steady_state", wrapped)
+    def inside(solver, *args, **kwargs):
+        depth[0] += 1
+        try:
+            return solver(*args, **kwargs)
+        finally:
+            depth[0] -= 1
+
+    def wrapped_steady(model, params, **kwargs):
+        if depth[0] == 0 and attempt(params):
+            raise SteadyStateError("x", 1.0)
+        return inside(original_steady, model, params, **kwargs)
+
+    def wrapped_many(model, params_list, meshes, starts, **kwargs):
+        failing = [depth[0] == 0 and attempt(p) for p in params_list]
+        orbits = inside(original_many, model, params_list, meshes, starts, **kwargs)
+        return [None if fail else orbit for fail, orbit in zip(failing, orbits)]
+
+    monkeypatch.setattr(steady, "steady_state", wrapped_steady)
+    monkeypatch.setattr(steady, "solve_many", wrapped_many)
     return calls
 
 
@@ -206,8 +223,12 @@ def test_resume_after_interruption(tmp_path, monkeypatch, reference):
         if name == "failure":
             assert list(ds[name].values.ravel()) == ["", "", ""]
         else:
-            # warm from the stored orbit: the same path as an uninterrupted sweep
-            np.testing.assert_allclose(ds[name].values, reference[name].values, rtol=1e-12)
+            # warm from the stored orbit: the same path as an uninterrupted sweep.  The energy
+            # balance residual (~1e-9) is a difference of integrals: it can move by their
+            # rounding, 1e-16 of E_in, when the metrics are evaluated in another batch
+            atol = 1e-15 if name == "energy_balance_residual" else 0.0
+            np.testing.assert_allclose(ds[name].values, reference[name].values, rtol=1e-12,
+                                       atol=atol)
 
 
 # -- failures ----------------------------------------------------------------------------------
@@ -220,8 +241,9 @@ def test_failing_point_is_nan_and_the_sweep_goes_on(monkeypatch, reference):
     assert str(failed["failure"].values) == "x"
     assert math.isnan(float(failed["energy_input"]))
     assert math.isnan(float(failed["natural_frequency_1"]))
-    # warm, 3 halvings (each ends at the target), then cold: 5 attempts at 25 Hz
-    assert calls.count(25.0) == 5
+    # batched from the secant, warm from the last orbit, 3 halvings (each ends at the
+    # target), then cold: 6 attempts at 25 Hz
+    assert calls.count(25.0) == 6
     for f in (24.0, 26.0):
         fine = ds.sel(frequency=f, system="flexible")
         assert str(fine["failure"].values) == ""
