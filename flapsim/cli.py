@@ -64,6 +64,31 @@ def _parser() -> argparse.ArgumentParser:
     steady.add_argument("--json", action="store_true",
                         help="print one JSON object with SI numbers")
 
+    sweep = sub.add_parser(
+        "sweep", help="steady-state metrics over a grid of parameters, to NetCDF or CSV",
+        description="Steady states over the outer product of the --vary axes; along "
+        "frequency each orbit starts from its neighbour. Finished points are saved as they "
+        "come: rerun the same command after an interruption to resume. A point with no "
+        "steady state is written as NaN with the reason in the failure column, and the exit "
+        "status is then 1.")
+    sweep.add_argument("--vary", action="append", required=True,
+                       metavar="NAME=START:STOP:COUNT|NAME=V1,V2,...",
+                       help="a swept parameter, SI units (repeatable: the grid is the outer "
+                       "product); e.g. frequency=15:35:81 or force_amplitude=1,1.5,2")
+    systems = sweep.add_mutually_exclusive_group()
+    systems.add_argument("--rigid", action="store_true", help="rigid wings only")
+    systems.add_argument("--both", action="store_true",
+                         help="rigid and flexible wings (default: flexible only)")
+    sweep.add_argument("--modes", type=int, default=1, metavar="N",
+                       help="wing modes of the flexible wing (default 1)")
+    common(sweep)
+    sweep.add_argument("--out", required=True, metavar="FILE.nc|FILE.csv",
+                       help="where to write the results; the extension picks the format")
+    sweep.add_argument("--workers", type=int, metavar="N",
+                       help="processes to use (default: up to 2, the machine's cores)")
+    sweep.add_argument("--no-progress", action="store_true",
+                       help="no progress bar (it shows only on a terminal anyway)")
+
     modes = sub.add_parser("modes", help="the isolated wing's natural frequencies and E")
     common(modes)
     modes.add_argument("--count", type=int, default=4, metavar="N",
@@ -164,7 +189,26 @@ def _params(args) -> int:
     return 0
 
 
-COMMANDS = {"steady": _steady, "modes": _modes, "params": _params}
+def _sweep(args) -> int:
+    from .sweep import parse_axis, sweep
+
+    params = _parameters(args)
+    axes = [parse_axis(text) for text in args.vary]
+    if args.rigid and args.modes != 1:
+        raise CommandError(f"--rigid and --modes {args.modes} contradict each other")
+    systems = ("rigid",) if args.rigid else ("rigid", "flexible") if args.both else \
+        ("flexible",)
+    ds = sweep(axes, base=params, systems=systems, n_modes=args.modes,
+               formulation=args.formulation, out=args.out, workers=args.workers,
+               progress=False if args.no_progress else None)
+    failed = int((ds["failure"] != "").sum())
+    print(f"flapsim sweep: wrote {args.out}: {ds['failure'].size} points"
+          + (f", {failed} failed (see the failure column)" if failed else ""),
+          file=sys.stderr)
+    return 1 if failed else 0
+
+
+COMMANDS = {"steady": _steady, "sweep": _sweep, "modes": _modes, "params": _params}
 
 
 def main(argv=None) -> int:
