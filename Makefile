@@ -13,6 +13,7 @@ test:
 
 bench:
 	$(PYTHON) benchmarks/bench_steady.py
+	$(PYTHON) benchmarks/bench_sweep.py
 
 lint:
 	$(PYTHON) -m ruff check flapsim derive tests benchmarks

@@ -258,6 +258,7 @@ class PeriodicCollocation:
         iterations = np.zeros(b, dtype=int)
         converged = np.zeros(b, dtype=bool)
         monodromy = np.full((b, nz, nz), np.nan)
+        chain = np.full((b, nz, nz), np.nan)  # the monodromy matrix of each last step
         velocity = self.model.n_coordinates  # the thorax velocity's index in the state
         pinned = np.zeros(b, dtype=int) if phase_interval is None else \
             np.asarray(phase_interval, dtype=int).reshape(b) % k
@@ -275,23 +276,24 @@ class PeriodicCollocation:
                 if free:
                     phase = w[active, pinned[active], 0, velocity]
                     norm = np.maximum(norm, np.abs(phase))
-                    rate = 2 * np.pi * amplitude[active] * np.cos(angle)  # dF/dshift (N)
-                    column = np.einsum("bkrj,bkj->bkr", by_force, rate)
-                    step, d_shift, chain = self._newton_step(values, jacobian, column, phase,
-                                                             pinned[active])
-                else:
-                    step, _, chain = self._newton_step(values, jacobian)
                 residual[active] = norm
                 done = norm <= abstol
                 converged[active[done]] = True
-                monodromy[active[done]] = chain[done]
+                monodromy[active[done]] = chain[active[done]]
                 keep = ~done & np.isfinite(norm) & (iteration < max_iter)
                 if not keep.any():
                     break
-                active, step = active[keep], step[keep]
-                w[active] += step
+                active = active[keep]  # only those still iterating take a step
+                values, jacobian, by_force = values[keep], jacobian[keep], by_force[keep]
                 if free:
-                    shift[active] += d_shift[keep]
+                    rate = 2 * np.pi * amplitude[active] * np.cos(angle[keep])  # dF/dshift (N)
+                    column = np.einsum("bkrj,bkj->bkr", by_force, rate)
+                    step, d_shift, chain[active] = self._newton_step(
+                        values, jacobian, column, phase[keep], pinned[active])
+                    shift[active] += d_shift
+                else:
+                    step, _, chain[active] = self._newton_step(values, jacobian)
+                w[active] += step
                 iterations[active] += 1
         return NewtonResult(w, converged, residual, iterations, monodromy, shift)
 
@@ -394,8 +396,9 @@ class NewtonResult:
         ``max |residual|`` at the final iterate (scaled, dimensionless).
     iterations : ndarray of int, shape (batch,)
     monodromy : ndarray, shape (batch, n_states, n_states)
-        The discrete monodromy matrix of the converged orbit's linearisation, in scaled
-        states (NaN if unconverged): its eigenvalues are the Floquet multipliers.
+        The discrete monodromy matrix of the linearisation at the last iterate before
+        convergence, in scaled states (NaN if unconverged, or if the start had converged
+        already): its eigenvalues approximate the Floquet multipliers.
     shift : ndarray, shape (batch,)
         The forcing shift found with a free phase (normalised time; 0 otherwise).
     """

@@ -184,7 +184,7 @@ def _compile(source: str, name: str, optimisation: str = "-O1") -> ctypes.CDLL |
                 c_file = Path(work) / f"{name}.c"
                 c_file.write_text(source, encoding="utf-8")
                 built = Path(work) / library.name
-                subprocess.run([compiler, optimisation, "-shared", "-fPIC", "-o", str(built),
+                subprocess.run([compiler, *optimisation.split(), "-shared", "-fPIC", "-o", str(built),
                                 str(c_file), "-lm"], check=True, capture_output=True,
                                timeout=300)
                 os.replace(built, library)  # atomic: concurrent processes may race here

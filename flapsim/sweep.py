@@ -254,7 +254,7 @@ def _orbit_from_state(model, params, state: dict):
                          state["iterations"])
 
 
-def _solve_runs(tasks, on_record=None) -> list[dict]:
+def _solve_runs(tasks, on_record=None, keep_orbits=True) -> list[dict]:
     """Solve continuation runs of one system in lockstep; call ``on_record`` with each
     finished point's record.
 
@@ -262,7 +262,8 @@ def _solve_runs(tasks, on_record=None) -> list[dict]:
     through each run's last two orbits (:func:`flapsim.steady.extrapolate`).  A point whose
     batched Newton fails is retried on its own (:func:`_solve_point`: halved steps, then a
     cold start).  Metrics are evaluated, and records passed on, :data:`METRICS_BATCH` points
-    at a time.
+    at a time; with ``keep_orbits`` each record of a continuation run carries its orbit,
+    for the checkpoint file (a resume warm-starts from it).
     """
     from . import model as build_model
     from .metrics import metrics_of
@@ -322,7 +323,7 @@ def _solve_runs(tasks, on_record=None) -> list[dict]:
                           "failure": failures.get(r, "")}
                 if r in orbits:
                     history[r] = (history[r] + [orbits[r]])[-2:]
-                    if len(tasks[r].points) > 1:  # a continuation run: keep the orbit for a resume
+                    if keep_orbits and len(tasks[r].points) > 1:  # to warm-start a resume
                         record["orbit"] = _orbit_state(orbits[r])
                 unfinished.append((record, orbits.get(r)))
             if len(unfinished) >= METRICS_BATCH:
@@ -335,30 +336,33 @@ def _solve_runs(tasks, on_record=None) -> list[dict]:
 
 
 def _warm_up(task: _Task) -> None:
-    """Build (and compile) what solving ``task`` needs, once, in this process."""
+    """Build (and compile, or load compiled) the functions solving ``task`` needs, in this
+    process."""
     from . import model as build_model
-    from .metrics import metrics_of
+    from .metrics import _quantities
 
     model = build_model(_system_modes(task.system, task.n_modes), task.formulation)
-    try:
-        metrics_of([_steady.steady_state(model, Parameters.from_dict(task.base).replace(
-            **task.points[0][1]))])
-    except (RuntimeError, ArithmeticError, ValueError):
-        pass  # the point itself will report it
+    _steady.collocation(model, _steady.DEFAULT_MESH).jacobian
+    _quantities(model)
 
 
-def _run_worker(tasks) -> list[dict]:
-    """Process-pool entry point: solve runs in a worker, return their records."""
-    return _solve_runs(tasks)
+def _run_worker(job) -> list[dict]:
+    """Process-pool entry point: ``job`` = (runs, keep_orbits); return their records."""
+    return _solve_runs(job[0], keep_orbits=job[1])
 
 
-def _jobs(tasks, size: int):
-    """Tasks grouped into lockstep jobs: runs of one system, at most ``size`` at a time."""
+def _jobs(tasks, workers: int):
+    """Tasks grouped into lockstep jobs of one system, flexible systems first (the
+    costlier): one job per system for one worker, else each system's runs split in
+    ``workers`` parts of at most :data:`LOCKSTEP` runs."""
     by_system = {}
     for task in tasks:
         by_system.setdefault((task.system, task.n_modes, task.formulation), []).append(task)
-    return [group[i:i + size] for group in by_system.values()
-            for i in range(0, len(group), size)]
+    jobs = []
+    for group in by_system.values():
+        size = len(group) if workers == 1 else min(LOCKSTEP, -(-len(group) // workers))
+        jobs.extend(group[i:i + size] for i in range(0, len(group), size))
+    return sorted(jobs, key=lambda job: -_system_modes(job[0].system, job[0].n_modes))
 
 
 # -- checkpoints ------------------------------------------------------------------------------
@@ -560,7 +564,7 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
             sidecar.open(loaded)
         for record in records:
             record.pop("orbit", None)  # only the sidecar keeps the orbits
-        jobs = _jobs(todo, LOCKSTEP if workers > 1 else len(todo) or 1)
+        jobs = _jobs(todo, workers)
         if workers > 1 and len(jobs) > 1:
             for job in {(j[0].system, j[0].n_modes, j[0].formulation): j for j in jobs}.values():
                 _warm_up(job[0])  # load and compile in the parent: forked workers inherit it
@@ -568,7 +572,8 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
             # in scripts), spawn on macOS and Windows
             with concurrent.futures.ProcessPoolExecutor(
                     max_workers=min(workers, len(jobs))) as pool:
-                futures = [pool.submit(_run_worker, job) for job in jobs]
+                futures = [pool.submit(_run_worker, (job, sidecar is not None))
+                           for job in jobs]
                 try:
                     for future in concurrent.futures.as_completed(futures):
                         for record in future.result():
@@ -579,7 +584,7 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
                     raise
         else:
             for job in jobs:
-                _solve_runs(job, on_record=finish)
+                _solve_runs(job, on_record=finish, keep_orbits=sidecar is not None)
     finally:
         if bar is not None:
             bar.close()

@@ -1,0 +1,99 @@
+"""The paper's Section 3.4 parameter study: sweep against CVODES transients, in one process.
+
+4 parameters × 3 values × 2 systems × 81 frequencies (15–35 Hz) = 1,944 steady states,
+paper formulation, hawkmoth defaults otherwise.  It times:
+- the sweep engine (flapsim.sweep.sweep), after a warm-up that builds and compiles the
+  functions (start-up is not counted): in this process (workers=1: the runs of a system are
+  solved in lockstep, batched) and with a pool of 2 processes (workers=2);
+- the transient route, the paper's procedure: CVODES from rest over 50 wingbeats per point,
+  at the tolerances that match the orbits' input energy to ~1e-7.  Running all 1,944 takes
+  minutes, so it is timed on every ``--stride``-th frequency of every run (all of them with
+  ``--stride 1``), and the per-orbit time is scaled to the study.
+It prints wall times, the time per orbit, the ratio, and how far the two routes' input
+energies are apart on the sampled points.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+import flapsim
+from flapsim.sweep import Axis, sweep
+from flapsim.transient import simulate
+
+warnings.simplefilter("ignore", FutureWarning)
+BEATS = 50
+FREQUENCIES = tuple(np.linspace(15.0, 35.0, 81))
+STUDIES = (("force_amplitude", (1.0, 1.5, 2.0)),
+           ("transmission_ratio", (0.6e-3, 0.8e-3, 1.0e-3)),
+           ("thorax_stiffness", (2280.0, 2850.0, 3420.0)),
+           ("wing_mass", (35e-6, 50e-6, 65e-6)))
+SYSTEMS = ("rigid", "flexible")
+
+
+def run_study(workers):
+    """The four sweeps; (wall time in s, datasets)."""
+    start = time.perf_counter()
+    datasets = [sweep([Axis(name, values), Axis("frequency", FREQUENCIES)],
+                      systems=SYSTEMS, workers=workers, progress=False)
+                for name, values in STUDIES]
+    return time.perf_counter() - start, datasets
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stride", type=int, default=10,
+                        help="time CVODES on every STRIDE-th frequency (default 10)")
+    args = parser.parse_args()
+    n_orbits = len(STUDIES) * 3 * len(SYSTEMS) * len(FREQUENCIES)
+
+    # warm-up: build and compile every model and function once (start-up, not counted)
+    sweep([Axis("frequency", FREQUENCIES[:3])], systems=SYSTEMS, workers=1, progress=False)
+
+    results = {}
+    for workers in (1, 2):
+        best = min((run_study(workers) for _ in range(2)), key=lambda r: r[0])
+        results[workers] = best
+    datasets = results[1][1]
+    failed = sum(int((ds["failure"] != "").sum()) for ds in datasets)
+
+    transient_times, differences = [], []
+    base = flapsim.hawkmoth()
+    for (name, values), ds in zip(STUDIES, datasets):
+        for value in values:
+            for system in SYSTEMS:
+                model = flapsim.model(0 if system == "rigid" else 1)
+                for frequency in FREQUENCIES[::args.stride]:
+                    params = base.replace(**{name: value, "frequency": frequency})
+                    grid = np.linspace(0, BEATS / frequency, BEATS * 100 + 1)
+                    start = time.perf_counter()
+                    run = simulate(model, params, grid)
+                    energy = run.energy_per_wingbeat()
+                    transient_times.append(time.perf_counter() - start)
+                    orbit_energy = float(ds["energy_input"].sel(
+                        {name: value, "frequency": frequency, "system": system}))
+                    differences.append(abs(energy / orbit_energy - 1))
+    per_transient = float(np.mean(transient_times))
+
+    print(f"Section 3.4 study: {n_orbits} steady states "
+          f"(4 parameters × 3 values × 2 systems × {len(FREQUENCIES)} frequencies), "
+          f"{failed} failed")
+    print(f"{'route':54s}{'wall':>10s}{'per orbit':>12s}{'speed-up':>10s}")
+    for workers, label in ((1, "sweep, 1 process (lockstep batches)"),
+                           (2, "sweep, 2 processes (pool)")):
+        wall = results[workers][0]
+        print(f"{label:54s}{wall:9.2f} s{wall / n_orbits * 1e3:9.3f} ms"
+              f"{per_transient / (wall / n_orbits):9.0f}×")
+    print(f"{f'CVODES, {BEATS} wingbeats per point ({len(transient_times)} timed)':54s}"
+          f"{per_transient * n_orbits:9.1f} s{per_transient * 1e3:9.3f} ms{1:9.0f}×")
+    print(f"input energy, CVODES after {BEATS} beats vs orbit on the timed points: "
+          f"median {np.median(differences):.1e}, max {np.max(differences):.1e} "
+          f"(the transient's distance from steady state)")
+
+
+if __name__ == "__main__":
+    main()
