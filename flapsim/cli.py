@@ -14,6 +14,7 @@ from .parameters import Parameters, apply_assignments
 TABLE_ROWS = [
     ("thorax amplitude", "thorax_amplitude", 1e3, "mm"),
     ("wingtip deflection amplitude W(L)", "wingtip_amplitude", 1e3, "mm"),
+    ("peak thorax velocity", "peak_thorax_velocity", 1e3, "mm/s"),
     ("input energy per wingbeat", "energy_input", 1e3, "mJ"),
     ("peak power", "peak_power", 1e3, "mW"),
     ("mean power", "mean_power", 1e3, "mW"),
@@ -88,6 +89,22 @@ def _parser() -> argparse.ArgumentParser:
                        help="processes to use (default: up to 2, the machine's cores)")
     sweep.add_argument("--no-progress", action="store_true",
                        help="no progress bar (it shows only on a terminal anyway)")
+
+    reproduce = sub.add_parser(
+        "reproduce", help="the paper's results section: Figures 2-7, data, REPORT.md",
+        description="Regenerate Sections 3.1-3.4 of Cote, Weston & Jankauski (2022) on the "
+        "embedded defaults: Figures 2-7 (PNG), the four parameter studies (NetCDF), and "
+        "REPORT.md with every stated number beside flapsim's, each qualitative claim "
+        "checked against the data, and the errata quantified.")
+    reproduce.add_argument("--out", default="reproduce", metavar="DIR",
+                           help="directory to write into (default ./reproduce)")
+    reproduce.add_argument("--wing-mass-policy", choices=("modulus", "frequency"),
+                           default="modulus",
+                           help="as m_w changes in Figure 7, hold the wing's Young's modulus "
+                           "(default) or its natural frequency fixed; the other is run for "
+                           "comparison")
+    reproduce.add_argument("--workers", type=int, metavar="N",
+                           help="processes for the sweeps (default: up to 2)")
 
     modes = sub.add_parser("modes", help="the isolated wing's natural frequencies and E")
     common(modes)
@@ -208,7 +225,26 @@ def _sweep(args) -> int:
     return 1 if failed else 0
 
 
-COMMANDS = {"steady": _steady, "sweep": _sweep, "modes": _modes, "params": _params}
+def _reproduce(args) -> int:
+    from .reproduce import reproduce
+
+    result = reproduce(args.out, wing_mass_policy=args.wing_mass_policy,
+                       workers=args.workers)
+    agree = sum(c.agrees for c in result.comparisons)
+    passed = sum(c.verdict == "PASS" for c in result.claims)
+    print(f"flapsim reproduce: wrote {len(result.paths)} files to {result.out_dir} in "
+          f"{result.timings['total']:.1f} s")
+    print(f"  numbers: {agree} of {len(result.comparisons)} agree with the paper within its "
+          f"rounding; every other one is explained in the errata")
+    print(f"  claims: {passed} of {len(result.claims)} pass"
+          + "".join(f"\n    {c.verdict}: {c.name}" for c in result.claims
+                    if c.verdict != "PASS"))
+    print(f"  report: {result.paths['report']}")
+    return 0
+
+
+COMMANDS = {"steady": _steady, "sweep": _sweep, "reproduce": _reproduce, "modes": _modes,
+            "params": _params}
 
 
 def main(argv=None) -> int:

@@ -14,7 +14,8 @@ SAMPLES_PER_INTERVAL = 16
 GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(10)
 
 UNITS = {
-    "thorax_amplitude": "m", "wingtip_amplitude": "m", "energy_input": "J",
+    "thorax_amplitude": "m", "wingtip_amplitude": "m", "peak_thorax_velocity": "m/s",
+    "energy_input": "J",
     "peak_power": "W", "mean_power": "W", "peak_aero_force": "N",
     "mean_rectified_aero_force": "N", "potential_energy_max": "J", "potential_energy_min": "J",
     "thorax_potential_energy_max": "J", "wing_potential_energy_max": "J",
@@ -25,6 +26,7 @@ UNITS = {
 DESCRIPTIONS = {
     "thorax_amplitude": "thorax displacement amplitude, half the peak-to-peak x",
     "wingtip_amplitude": "wingtip deflection amplitude W(L), half its peak-to-peak",
+    "peak_thorax_velocity": "largest |dx/dt| of the thorax over the wingbeat",
     "energy_input": "input energy per wingbeat, the integral of |F dx/dt| over one period",
     "peak_power": "peak of the muscle power F dx/dt",
     "mean_power": "mean of the muscle power F dx/dt over a wingbeat",
@@ -50,6 +52,7 @@ class Metrics:
 
     thorax_amplitude: float
     wingtip_amplitude: float
+    peak_thorax_velocity: float
     energy_input: float
     peak_power: float
     mean_power: float
@@ -174,6 +177,7 @@ class _Batch:
         out = {name: values[:, i].reshape(tau.shape) for i, name in enumerate(QUANTITIES)}
         n = self.model.n_coordinates
         out["x"] = z[..., 0]
+        out["v"] = z[..., n]
         tip = self.tip[np.broadcast_to(which, tau.shape)]
         out["tip"] = np.sum(z[..., 1:n] * tip, axis=-1)
         out["force"] = force
@@ -339,6 +343,7 @@ def metrics_of(orbits) -> list[Metrics]:
     columns = dict(
         thorax_amplitude=(_peak(d["x"]) + _peak(-d["x"])) / 2,
         wingtip_amplitude=(_peak(d["tip"]) + _peak(-d["tip"])) / 2,
+        peak_thorax_velocity=np.maximum(_peak(d["v"]), _peak(-d["v"])),
         energy_input=absolute["power"],
         peak_power=_peak(d["power"]),
         mean_power=plain["power"] / batch.period,

@@ -19,6 +19,8 @@ from typing import Callable, Union
 import numpy as np
 import scipy.linalg
 
+from .threads import single_blas_thread
+
 #: A spanwise property: a constant, or a vectorised function of ``y`` (m).
 Profile = Union[float, Callable[[np.ndarray], np.ndarray]]
 
@@ -466,10 +468,12 @@ def wing_modes(beam: Beam, *, n_modes: int, n_elements: int = 100) -> WingModes:
     curvature[rows, dofs[:, None, :]] = _curvature_factors(beam, n_elements)
 
     # The clamp removes the root deflection and slope (dofs 0 and 1).
-    g_inv = scipy.linalg.inv(curvature[:, 2:])
-    x = scipy.linalg.cholesky(mass[2:, 2:]) @ g_inv
     n_free = n_dof - 2
-    compliance, v = scipy.linalg.eigh(x.T @ x, subset_by_index=(n_free - n_modes, n_free - 1))
+    with single_blas_thread():  # threaded BLAS only slows matrices this small down
+        g_inv = scipy.linalg.inv(curvature[:, 2:])
+        x = scipy.linalg.cholesky(mass[2:, 2:]) @ g_inv
+        compliance, v = scipy.linalg.eigh(x.T @ x,
+                                          subset_by_index=(n_free - n_modes, n_free - 1))
     compliance, v = compliance[::-1], v[:, ::-1]
     shapes = np.zeros((n_modes, n_dof))
     shapes[:, 2:] = (g_inv @ v).T
