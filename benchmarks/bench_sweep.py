@@ -2,9 +2,10 @@
 
 4 parameters × 3 values × 2 systems × 81 frequencies (15–35 Hz) = 1,944 steady states,
 paper formulation, hawkmoth defaults otherwise.  It times:
-- the sweep engine (flapsim.sweep.sweep), after a warm-up that builds and compiles the
-  functions (start-up is not counted): in this process (workers=1: the runs of a system are
-  solved in lockstep, batched) and with a pool of 2 processes (workers=2);
+- the sweep engine, after a warm-up that builds and compiles the functions (start-up is not
+  counted): each sweep in this process (``sweep(workers=1)``: the runs of a system solved in
+  lockstep, batched), each sweep with a pool of 2 that splits its runs (``workers=2``), and
+  the four sweeps given whole to a pool of 2 (``sweeps(workers=2)``);
 - the transient route, the paper's procedure: CVODES from rest over 50 wingbeats per point,
   at the tolerances that match the orbits' input energy to ~1e-7.  Running all 1,944 takes
   minutes, so it is timed on every ``--stride``-th frequency of every run (all of them with
@@ -22,7 +23,7 @@ import warnings
 import numpy as np
 
 import flapsim
-from flapsim.sweep import Axis, sweep
+from flapsim.sweep import Axis, sweep, sweeps
 from flapsim.transient import simulate
 
 warnings.simplefilter("ignore", FutureWarning)
@@ -35,12 +36,15 @@ STUDIES = (("force_amplitude", (1.0, 1.5, 2.0)),
 SYSTEMS = ("rigid", "flexible")
 
 
-def run_study(workers):
-    """The four sweeps; (wall time in s, datasets)."""
+def run_study(route):
+    """The four sweeps by one route; (wall time in s, datasets)."""
+    definitions = [dict(axes=[Axis(name, values), Axis("frequency", FREQUENCIES)],
+                        systems=SYSTEMS) for name, values in STUDIES]
     start = time.perf_counter()
-    datasets = [sweep([Axis(name, values), Axis("frequency", FREQUENCIES)],
-                      systems=SYSTEMS, workers=workers, progress=False)
-                for name, values in STUDIES]
+    if route == "sweeps":
+        datasets = sweeps(definitions, workers=2, progress=False)
+    else:
+        datasets = [sweep(**d, workers=route, progress=False) for d in definitions]
     return time.perf_counter() - start, datasets
 
 
@@ -54,11 +58,16 @@ def main():
     # warm-up: build and compile every model and function once (start-up, not counted)
     sweep([Axis("frequency", FREQUENCIES[:3])], systems=SYSTEMS, workers=1, progress=False)
 
-    results = {}
-    for workers in (1, 2):
-        best = min((run_study(workers) for _ in range(2)), key=lambda r: r[0])
-        results[workers] = best
+    routes = {1: "sweep, 1 process (each system's runs in lockstep)",
+              2: "sweep, 2 processes per sweep (runs split)",
+              "sweeps": "sweeps, 2 processes (whole sweeps to each)"}
+    results = {route: min((run_study(route) for _ in range(2)), key=lambda r: r[0])
+               for route in routes}
     datasets = results[1][1]
+    for route in routes:  # every route gives the same numbers
+        for a, b in zip(datasets, results[route][1]):
+            np.testing.assert_allclose(a["energy_input"].values, b["energy_input"].values,
+                                       rtol=1e-9)
     failed = sum(int((ds["failure"] != "").sum()) for ds in datasets)
 
     transient_times, differences = [], []
@@ -83,9 +92,8 @@ def main():
           f"(4 parameters × 3 values × 2 systems × {len(FREQUENCIES)} frequencies), "
           f"{failed} failed")
     print(f"{'route':54s}{'wall':>10s}{'per orbit':>12s}{'speed-up':>10s}")
-    for workers, label in ((1, "sweep, 1 process (lockstep batches)"),
-                           (2, "sweep, 2 processes (pool)")):
-        wall = results[workers][0]
+    for route, label in routes.items():
+        wall = results[route][0]
         print(f"{label:54s}{wall:9.2f} s{wall / n_orbits * 1e3:9.3f} ms"
               f"{per_transient / (wall / n_orbits):9.0f}×")
     print(f"{f'CVODES, {BEATS} wingbeats per point ({len(transient_times)} timed)':54s}"

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .compiled import condense as _condense
 from .compiled import solve as _solve_stack
 from .model import Model
 
@@ -62,12 +63,25 @@ class Mesh:
                              f"expected one of {', '.join(SCHEMES)}")
 
     def refined(self, factor: int = 2) -> Mesh:
-        """The same mesh with ``factor`` times as many intervals."""
+        """The same mesh with ``factor`` times as many intervals.
+
+        Parameters
+        ----------
+        factor : int
+            Multiplier of the number of intervals (>= 1); the offset is reduced modulo the
+            new interval width.
+        """
         return Mesh(self.intervals * factor, self.degree, self.scheme,
                     self.offset % (1 / (self.intervals * factor)))
 
     def aligned(self, tau: float) -> Mesh:
-        """The same mesh shifted so that normalised time ``tau`` is a mesh point."""
+        """The same mesh shifted so that normalised time ``tau`` is a mesh point.
+
+        Parameters
+        ----------
+        tau : float
+            Normalised time (fraction of the period) that becomes a mesh point.
+        """
         return Mesh(self.intervals, self.degree, self.scheme,
                     float(np.mod(tau, 1.0 / self.intervals)))
 
@@ -83,7 +97,13 @@ class Mesh:
         return start + self.points[None, :] / self.intervals
 
     def basis(self, s) -> np.ndarray:
-        """Lagrange basis on :attr:`points` evaluated at ``s`` ∈ [0, 1], shape (len(s), d+1)."""
+        """Lagrange basis on :attr:`points` evaluated at ``s``, shape (len(s), degree + 1).
+
+        Parameters
+        ----------
+        s : float or array_like
+            Positions within one interval, in [0, 1] (fraction of an interval).
+        """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         return np.vander(s, self.degree + 1) @ self.polynomials.T
 
@@ -287,7 +307,7 @@ class PeriodicCollocation:
                 values, jacobian, by_force = values[keep], jacobian[keep], by_force[keep]
                 if free:
                     rate = 2 * np.pi * amplitude[active] * np.cos(angle[keep])  # dF/dshift (N)
-                    column = np.einsum("bkrj,bkj->bkr", by_force, rate)
+                    column = np.einsum("bkjr,bkj->bkr", by_force, rate)
                     step, d_shift, chain[active] = self._newton_step(
                         values, jacobian, column, phase[keep], pinned[active])
                     shift[active] += d_shift
@@ -299,49 +319,36 @@ class PeriodicCollocation:
 
     def _evaluate(self, w, force, period, scale, p):
         """Residuals (batch, intervals, rows) and their Jacobians in the interval's states
-        (batch, intervals, rows, cols) and force samples (batch, intervals, rows, degree)."""
+        and force samples, column by column: (batch, intervals, cols, rows) and (batch,
+        intervals, degree, rows)."""
         b, k, d1, nz = w.shape
         rows = (d1 - 1) * nz + nz
         following = np.roll(w[:, :, 0, :], -1, axis=1)
         values, jacobian, by_force = self.jacobian(
             w.reshape(b * k, -1), following.reshape(b * k, -1), force.reshape(b * k, -1),
             period[:, None], scale, p)  # per-orbit rows serve all k intervals
-        return (values.reshape(b, k, rows),
-                jacobian.reshape(b, k, d1 * nz, rows).transpose(0, 1, 3, 2),
-                by_force.reshape(b, k, d1 - 1, rows).transpose(0, 1, 3, 2))
+        return (values.reshape(b, k, rows), jacobian.reshape(b, k, d1 * nz, rows),
+                by_force.reshape(b, k, d1 - 1, rows))
 
     def _newton_step(self, values, jacobian, column=None, phase=None, pinned=None):
-        """Solve ``J step = -residual`` for each orbit.
+        """Solve ``J step = -residual`` for each orbit (``jacobian`` column by column, as
+        :meth:`_evaluate` returns it).
 
         With ``column`` (∂residual/∂shift, (batch, intervals, rows)), ``phase`` (the thorax
         velocity at the first point of interval ``pinned``, (batch,)) the forcing shift is
-        an unknown too, fixed by the phase condition.  Returns the step, the shift's step (or None) and the
-        product of the interval transfer matrices round the orbit (the discrete monodromy
-        matrix).
+        an unknown too, fixed by the phase condition.  Returns the step, the shift's step
+        (or None) and the product of the interval transfer matrices round the orbit (the
+        discrete monodromy matrix).
         """
         b, k, rows = values.shape
         nz = self.shape[2]
-        n_colloc = rows - nz
         free = column is not None
-        a_first = jacobian[:, :, :n_colloc, :nz]
-        a_colloc = jacobian[:, :, :n_colloc, nz:]
-        l_first = jacobian[:, :, n_colloc:, :nz]
-        l_colloc = jacobian[:, :, n_colloc:, nz:]
         # collocation unknowns in terms of the first point (and the shift):
-        # δZ = g + G δz0 (+ h δshift)
-        known = [values[:, :, :n_colloc, None]] + ([column[:, :, :n_colloc, None]] if free
-                                                    else [])
-        solved = -_solve_stack(a_colloc, np.concatenate(known + [a_first], axis=3))
-        n_known = len(known)
-        g, big_g = solved[..., :n_known], solved[..., n_known:]
-        # continuity: δz0[i+1] = M[i] δz0[i] + m[i] (+ n[i] δshift).  Compose the affine maps
-        # by a prefix scan (log2(intervals) batched products rather than a Python loop),
-        # then close the cycle with periodicity: δz0[k] = δz0[0].
-        transfer = l_first + l_colloc @ big_g
-        offset = l_colloc @ g
-        offset[..., 0] += values[:, :, n_colloc:]
-        if free:
-            offset[..., 1] += column[:, :, n_colloc:]
+        # δZ = g + G δz0 (+ h δshift); continuity: δz0[i+1] = M[i] δz0[i] + m[i] (+ n[i] δshift)
+        known = values[:, :, None, :] if not free else np.stack([values, column], axis=2)
+        g, big_g, transfer, offset = _condense(jacobian, known, nz)
+        # compose the affine maps by a prefix scan (log2(intervals) batched products rather
+        # than a Python loop), then close the cycle with periodicity: δz0[k] = δz0[0]
         span = 1
         while span < k:
             later = transfer[:, span:]

@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["Batched", "cache_directory", "solve"]
+__all__ = ["Batched", "cache_directory", "condense", "solve"]
 
 _LOOP = r"""
 /* flapsim: evaluate the function on n columns; column i of input j starts at
@@ -53,51 +53,111 @@ CASADI_SYMBOL_EXPORT int flapsim_batch(long long n, const double** arg, const lo
 """
 
 
-_SOLVE = r"""
+_LINEAR = r"""
 #include <math.h>
-/* flapsim: solve count dense systems A x = B in place (A: n x n, B: n x nrhs, row-major),
-   Gaussian elimination with partial pivoting; a singular system's B becomes NaN.
-   Returns the number of singular systems. */
-long long flapsim_solve(long long count, long long n, long long nrhs, double* a, double* b) {
-  long long s, i, j, k, p, singular = 0;
-  for (s = 0; s < count; ++s) {
-    double* A = a + s * n * n;
-    double* B = b + s * n * nrhs;
-    int ok = 1;
-    for (k = 0; k < n && ok; ++k) {
-      p = k;
-      for (i = k + 1; i < n; ++i) if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
-      if (!(fabs(A[p * n + k]) > 0)) { ok = 0; break; }
-      if (p != k) {
-        for (j = 0; j < n; ++j) {
-          double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t;
-        }
-        for (j = 0; j < nrhs; ++j) {
-          double t = B[k * nrhs + j]; B[k * nrhs + j] = B[p * nrhs + j]; B[p * nrhs + j] = t;
-        }
+
+/* Solve A X = B in place (A: n x n, B: n x nrhs, row-major) by Gaussian elimination with
+   partial pivoting; returns 0, or 1 (and B = NaN) if A is singular. */
+static int solve_one(long long n, long long nrhs, double* A, double* B) {
+  long long i, j, k, p;
+  for (k = 0; k < n; ++k) {
+    p = k;
+    for (i = k + 1; i < n; ++i) if (fabs(A[i * n + k]) > fabs(A[p * n + k])) p = i;
+    if (!(fabs(A[p * n + k]) > 0)) {
+      for (j = 0; j < n * nrhs; ++j) B[j] = NAN;
+      return 1;
+    }
+    if (p != k) {
+      for (j = 0; j < n; ++j) {
+        double t = A[k * n + j]; A[k * n + j] = A[p * n + j]; A[p * n + j] = t;
       }
-      for (i = k + 1; i < n; ++i) {
-        double f = A[i * n + k] / A[k * n + k];
-        if (f == 0) continue;
-        for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
-        for (j = 0; j < nrhs; ++j) B[i * nrhs + j] -= f * B[k * nrhs + j];
+      for (j = 0; j < nrhs; ++j) {
+        double t = B[k * nrhs + j]; B[k * nrhs + j] = B[p * nrhs + j]; B[p * nrhs + j] = t;
       }
     }
-    if (!ok) { for (j = 0; j < n * nrhs; ++j) B[j] = NAN; ++singular; continue; }
-    for (k = n - 1; k >= 0; --k)
-      for (j = 0; j < nrhs; ++j) {
-        double v = B[k * nrhs + j];
-        for (i = k + 1; i < n; ++i) v -= A[k * n + i] * B[i * nrhs + j];
-        B[k * nrhs + j] = v / A[k * n + k];
+    for (i = k + 1; i < n; ++i) {
+      double f = A[i * n + k] / A[k * n + k];
+      if (f == 0) continue;
+      for (j = k + 1; j < n; ++j) A[i * n + j] -= f * A[k * n + j];
+      for (j = 0; j < nrhs; ++j) B[i * nrhs + j] -= f * B[k * nrhs + j];
+    }
+  }
+  for (k = n - 1; k >= 0; --k)
+    for (j = 0; j < nrhs; ++j) {
+      double v = B[k * nrhs + j];
+      for (i = k + 1; i < n; ++i) v -= A[k * n + i] * B[i * nrhs + j];
+      B[k * nrhs + j] = v / A[k * n + k];
+    }
+  return 0;
+}
+
+/* count systems A x = B in place; returns how many were singular. */
+long long flapsim_solve(long long count, long long n, long long nrhs, double* a, double* b) {
+  long long s, singular = 0;
+  for (s = 0; s < count; ++s) singular += solve_one(n, nrhs, a + s * n * n, b + s * n * nrhs);
+  return singular;
+}
+
+/* Condense count collocation intervals (see flapsim.compiled.condense).  jac: per interval
+   the residual's Jacobian in the interval's states, column-major (rows x cols, rows = cols =
+   nc + nz); known: per interval nk residual-sized columns (rows each). */
+long long flapsim_condense(long long count, long long nz, long long nc, long long nk,
+                           const double* jac, const double* known, double* g, double* G,
+                           double* transfer, double* offset) {
+  long long s, r, c, i, j, singular = 0;
+  long long rows = nc + nz, nrhs = nk + nz;
+  double A[nc * nc + 1], X[nc * nrhs + 1];
+  for (s = 0; s < count; ++s) {
+    const double* J = jac + s * rows * rows;  /* J(r, c) = J[c * rows + r] */
+    const double* K = known + s * nk * rows;
+    double *gs = g + s * nc * nk, *Gs = G + s * nc * nz;
+    double *Ts = transfer + s * nz * nz, *Os = offset + s * nz * nk;
+    for (r = 0; r < nc; ++r) {
+      for (c = 0; c < nc; ++c) A[r * nc + c] = J[(nz + c) * rows + r];
+      for (j = 0; j < nk; ++j) X[r * nrhs + j] = K[j * rows + r];
+      for (c = 0; c < nz; ++c) X[r * nrhs + nk + c] = J[c * rows + r];
+    }
+    singular += solve_one(nc, nrhs, A, X);
+    for (r = 0; r < nc; ++r) {
+      for (j = 0; j < nk; ++j) gs[r * nk + j] = -X[r * nrhs + j];
+      for (c = 0; c < nz; ++c) Gs[r * nz + c] = -X[r * nrhs + nk + c];
+    }
+    for (i = 0; i < nz; ++i) {
+      for (c = 0; c < nz; ++c) {
+        double v = J[c * rows + nc + i];
+        for (r = 0; r < nc; ++r) v += J[(nz + r) * rows + nc + i] * Gs[r * nz + c];
+        Ts[i * nz + c] = v;
       }
+      for (j = 0; j < nk; ++j) {
+        double v = K[j * rows + nc + i];
+        for (r = 0; r < nc; ++r) v += J[(nz + r) * rows + nc + i] * gs[r * nk + j];
+        Os[i * nk + j] = v;
+      }
+    }
   }
   return singular;
 }
 """
-_solver = None
+_linear = None
 
 
-def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _linear_library():
+    """The compiled linear-algebra kernels, or False without a compiler."""
+    global _linear
+    if _linear is None:
+        library = _compile(_LINEAR, "flapsim_linear", "-O3")
+        if library is None:
+            _linear = False
+        else:
+            library.flapsim_solve.restype = ctypes.c_longlong
+            library.flapsim_solve.argtypes = [ctypes.c_longlong] * 3 + [ctypes.c_void_p] * 2
+            library.flapsim_condense.restype = ctypes.c_longlong
+            library.flapsim_condense.argtypes = [ctypes.c_longlong] * 4 + [ctypes.c_void_p] * 6
+            _linear = library
+    return _linear
+
+
+def solve(a: np.ndarray, b: np.ndarray, *, compiled: bool = True) -> np.ndarray:
     """``x`` with ``a @ x = b`` for stacks of small dense systems.
 
     Parameters
@@ -105,6 +165,8 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a : ndarray, shape (..., n, n)
     b : ndarray, shape (..., n, nrhs)
         Same leading shape as ``a``.
+    compiled : bool
+        Use the compiled kernel (default) or NumPy.
 
     Returns
     -------
@@ -118,23 +180,74 @@ def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     whose per-matrix overhead dominates at this size (and whose threaded BLAS can slow
     a busy machine down).  Without a compiler, NumPy solves them.
     """
-    global _solver
-    if _solver is None:
-        library = _compile(_SOLVE, "flapsim_solve", "-O3")
-        if library is None:
-            _solver = False
-        else:
-            _solver = library.flapsim_solve
-            _solver.restype = ctypes.c_longlong
-            _solver.argtypes = [ctypes.c_longlong] * 3 + [ctypes.c_void_p] * 2
     shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
     a = np.array(np.broadcast_to(a, shape + a.shape[-2:]), dtype=float, order="C")
     x = np.array(np.broadcast_to(b, shape + b.shape[-2:]), dtype=float, order="C")
-    if _solver is False:
+    library = _linear_library() if compiled else False
+    if library is False:
         return _numpy_solve(a, x)
     n, nrhs = a.shape[-1], x.shape[-1]
-    _solver(int(np.prod(shape, dtype=int)), n, nrhs, a.ctypes.data, x.ctypes.data)
+    library.flapsim_solve(int(np.prod(shape, dtype=int)), n, nrhs, a.ctypes.data, x.ctypes.data)
     return x
+
+
+def condense(jacobian: np.ndarray, known: np.ndarray, n_states: int, *,
+             compiled: bool = True):
+    """Eliminate each collocation interval's interior unknowns from its linearised residual.
+
+    Parameters
+    ----------
+    jacobian : ndarray, shape (..., cols, rows)
+        Each interval's residual Jacobian in its states, stored column by column (the layout
+        :class:`Batched` returns); rows = cols = collocation equations + ``n_states``
+        continuity equations, columns = the first point's states, then the collocation
+        points'.
+    known : ndarray, shape (..., n_known, rows)
+        Columns moved to the right-hand side: the residual itself, and optionally its
+        derivative in an extra unknown (the forcing shift).
+    n_states : int
+        States per point.
+    compiled : bool
+        Use the compiled kernel (default) or NumPy.
+
+    Returns
+    -------
+    g : ndarray, shape (..., n_colloc, n_known)
+    big_g : ndarray, shape (..., n_colloc, n_states)
+        The interior step ``δZ = g[..., 0] + big_g δz0 (+ g[..., 1] δshift)``, from the
+        collocation equations ``A0 δz0 + Ac δZ + known = 0``.
+    transfer : ndarray, shape (..., n_states, n_states)
+    offset : ndarray, shape (..., n_states, n_known)
+        The continuity equations then give the next first point:
+        ``δz0' = transfer δz0 + offset[..., 0] (+ offset[..., 1] δshift)``.
+        Units: those of the scaled residual (dimensionless).
+    """
+    lead = jacobian.shape[:-2]
+    rows = jacobian.shape[-1]
+    n_colloc = rows - n_states
+    n_known = known.shape[-2]
+    library = _linear_library() if compiled else False
+    if library is False:
+        j = np.swapaxes(jacobian, -1, -2)
+        rhs = np.concatenate([np.swapaxes(known[..., :n_colloc], -1, -2),
+                              j[..., :n_colloc, :n_states]], axis=-1)
+        solved = -_numpy_solve(j[..., :n_colloc, n_states:], rhs)
+        g, big_g = solved[..., :n_known], solved[..., n_known:]
+        l_colloc = j[..., n_colloc:, n_states:]
+        transfer = j[..., n_colloc:, :n_states] + l_colloc @ big_g
+        offset = l_colloc @ g + np.swapaxes(known[..., n_colloc:], -1, -2)
+        return g, big_g, transfer, offset
+    count = int(np.prod(lead, dtype=int))
+    jacobian = np.ascontiguousarray(jacobian, dtype=float)
+    known = np.ascontiguousarray(known, dtype=float)
+    g = np.empty(lead + (n_colloc, n_known))
+    big_g = np.empty(lead + (n_colloc, n_states))
+    transfer = np.empty(lead + (n_states, n_states))
+    offset = np.empty(lead + (n_states, n_known))
+    library.flapsim_condense(count, n_states, n_colloc, n_known, jacobian.ctypes.data,
+                             known.ctypes.data, g.ctypes.data, big_g.ctypes.data,
+                             transfer.ctypes.data, offset.ctypes.data)
+    return g, big_g, transfer, offset
 
 
 def _numpy_solve(a, b):

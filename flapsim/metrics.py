@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import functools
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -48,7 +48,45 @@ DESCRIPTIONS = {
 
 @dataclass(frozen=True)
 class Metrics:
-    """Metrics of one steady wingbeat.  Units in :data:`UNITS`; both wings are counted."""
+    """Metrics of one steady wingbeat.  Units in :data:`UNITS`; both wings are counted.
+
+    Attributes
+    ----------
+    thorax_amplitude : float
+        Thorax displacement amplitude, half the peak-to-peak x (m).
+    wingtip_amplitude : float
+        Wingtip deflection amplitude, half the peak-to-peak W(L) (m); 0 for rigid wings.
+    peak_thorax_velocity : float
+        Largest |dx/dt| of the thorax over the wingbeat (m/s).
+    energy_input : float
+        Input energy per wingbeat, ∫|F dx/dt| dt over one period (J).
+    peak_power, mean_power : float
+        Peak and mean over a wingbeat of the muscle power F dx/dt (W).
+    peak_aero_force : float
+        Peak |aerodynamic force|, both wings (N).
+    mean_rectified_aero_force : float
+        Mean of |aerodynamic force| over a wingbeat, both wings (N).
+    potential_energy_max, potential_energy_min : float
+        Largest and smallest potential energy, thorax spring and both wings (J).
+    thorax_potential_energy_max : float
+        Largest potential energy of the thorax spring (J).
+    wing_potential_energy_max : float
+        Largest strain energy of both wings (J).
+    kinetic_energy_max : float
+        Largest kinetic energy (J).
+    dissipated_energy : float
+        Energy the drag dissipates per wingbeat (J).
+    energy_balance_residual : float
+        |Net work of all forces over a wingbeat| / ``energy_input`` (dimensionless).
+    thorax_phase_lag : float
+        Phase lag of x behind the muscle force, first harmonic (rad, in [0, 2π)).
+    wingtip_phase_lag : float
+        Phase lag of W(L) behind x, first harmonic (rad, in [0, 2π)); NaN for rigid wings.
+    natural_frequencies : list of float
+        Linear natural frequencies of the coupled system about rest, drag left out (Hz).
+    youngs_modulus : float
+        Young's modulus of the wing (Pa).
+    """
 
     thorax_amplitude: float
     wingtip_amplitude: float
@@ -71,16 +109,34 @@ class Metrics:
     youngs_modulus: float = float("nan")
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Every field by name (SI; ``natural_frequencies`` a list)."""
+        return {name: (list(value) if isinstance(value, list) else value)
+                for name, value in self.__dict__.items()}
 
 
 @dataclass(frozen=True)
 class Waveforms:
     """Time series over one steady wingbeat, sampled uniformly.
 
-    All arrays have shape (n,), in SI: time (s), thorax displacement x (m), wingtip deflection
-    W(L) (m), muscle force (N), power F ẋ (W), aerodynamic force over both wings (N), and the
-    kinetic, thorax potential and wing potential energies (J).
+    All arrays have shape (n,), in SI.
+
+    Attributes
+    ----------
+    time : ndarray
+        Sample times from t = 0 (s).
+    thorax_displacement : ndarray
+        Thorax displacement x (m).
+    wingtip_deflection : ndarray
+        Wingtip deflection W(L) (m); zeros for rigid wings.
+    muscle_force : ndarray
+        Muscle force F (N).
+    power : ndarray
+        Muscle power F ẋ (W).
+    aero_force : ndarray
+        Aerodynamic force over both wings (N).
+    kinetic_energy, thorax_potential_energy, wing_potential_energy : ndarray
+        Kinetic energy, potential energy of the thorax spring and strain energy of both
+        wings (J).
     """
 
     time: np.ndarray

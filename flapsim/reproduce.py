@@ -115,10 +115,12 @@ class Study:
 
     @property
     def dataset_name(self) -> str:
+        """The study's key in :attr:`Reproduction.paths` and its NetCDF file's stem."""
         return f"study_{self.parameter}"
 
     @property
     def figure_name(self) -> str:
+        """The stem of the study's figure file, e.g. ``"figure4_force_amplitude"``."""
         return f"figure{self.figure}_{self.parameter}"
 
 
@@ -310,6 +312,7 @@ class Comparison:
 
     @property
     def agrees(self) -> bool:
+        """Whether flapsim's value lies in :attr:`band`."""
         return self.value in self.band
 
 
@@ -375,7 +378,19 @@ class ClaimCheck:
 
     def run(self, data) -> Claim:
         """Check the claim on ``data``; data that cannot be evaluated (missing variables or
-        values, failed orbits) is a FAIL that says why."""
+        values, failed orbits) is a FAIL that says why.
+
+        Parameters
+        ----------
+        data : Baseline or xarray.Dataset
+            What :attr:`source` names: the :class:`Baseline`, or that study's sweep (SI
+            units).
+
+        Returns
+        -------
+        Claim
+            The verdict and its evidence.
+        """
         try:
             passed, evidence = self.check(data)
         except (KeyError, ValueError, IndexError) as error:
@@ -387,7 +402,17 @@ class ClaimCheck:
 @dataclass(frozen=True)
 class Erratum:
     """One item of ``shared/paper-notes.md`` ("What the printed equations get wrong"),
-    quantified where flapsim can."""
+    quantified where flapsim can.
+
+    Attributes
+    ----------
+    item : int
+        The item's number in ``shared/paper-notes.md``.
+    title : str
+        What the item is about.
+    finding : str
+        What flapsim finds, with the numbers.
+    """
 
     item: int
     title: str
@@ -446,7 +471,18 @@ class Baseline:
     youngs_modulus: float
 
     def reduction(self, field_name: str) -> float:
-        """1 − FWS/RWS of a metric (a fraction; positive when the FWS's is lower)."""
+        """1 − FWS/RWS of a metric (a fraction; positive when the FWS's is lower).
+
+        Parameters
+        ----------
+        field_name : str
+            A :class:`~flapsim.metrics.Metrics` field, e.g. ``"energy_input"``.
+
+        Returns
+        -------
+        float
+            The reduction (dimensionless).
+        """
         return 1.0 - getattr(self.metrics["flexible"], field_name) / getattr(
             self.metrics["rigid"], field_name)
 
@@ -503,11 +539,23 @@ class Reproduction:
     timings: Mapping = field(default_factory=dict)
 
     def comparison(self, key: str) -> Comparison:
-        """The number comparison named ``key``."""
+        """The number comparison named ``key``.
+
+        Parameters
+        ----------
+        key : str
+            A :attr:`Comparison.key`, e.g. ``"rws_natural_frequency"``.
+        """
         return next(c for c in self.comparisons if c.key == key)
 
     def claim(self, name: str) -> Claim:
-        """The claim named ``name``."""
+        """The claim named ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A :attr:`Claim.name`.
+        """
         return next(c for c in self.claims if c.name == name)
 
 
@@ -652,6 +700,8 @@ class Peak:
         return self.frequency, self.frequency
 
     def text(self) -> str:
+        """The frequency for the report (Hz, two decimals), marked ``*`` at a grid edge and
+        ``†`` when located beyond the grid."""
         mark = "*" if self.edge else ("†" if self.beyond else "")
         return f"{self.frequency:.2f}{mark}"
 
@@ -1947,7 +1997,7 @@ def reproduce(out_dir, *, params: Parameters | None = None,
         On an unknown ``wing_mass_policy`` or ``formulation``, or invalid ``frequencies``.
     """
     from .steady import DEFAULT_MESH
-    from .sweep import Axis, sweep
+    from .sweep import Axis, sweeps
 
     start = time.perf_counter()
     if wing_mass_policy not in WING_MASS_POLICIES:
@@ -1981,31 +2031,42 @@ def reproduce(out_dir, *, params: Parameters | None = None,
         paper_modulus = None
     t = lap("baseline", t)
 
-    studies, policy_data = {}, {}
+    # the four studies and the wing-mass study under the other policy, whole sweeps spread
+    # over the workers
+    alternative = next(p for p in WING_MASS_POLICIES if p != wing_mass_policy)
+    definitions, names = [], []
     for study in STUDIES:
-        path = out_dir / f"{study.dataset_name}.nc"
-        base = _study_base(params, study, wing_mass_policy)
-        ds = sweep([Axis(study.parameter, study.values), Axis("frequency", frequencies)],
-                   base=base, systems=SYSTEMS, n_modes=N_MODES, formulation=formulation,
-                   out=path, progress=progress, workers=workers)
-        t = lap(f"sweep {study.parameter}", t)
-        studies[study.parameter] = locate_peaks(ds, base=base, formulation=formulation,
+        definitions.append(dict(
+            axes=[Axis(study.parameter, study.values), Axis("frequency", frequencies)],
+            base=_study_base(params, study, wing_mass_policy), systems=SYSTEMS,
+            n_modes=N_MODES, formulation=formulation,
+            out=out_dir / f"{study.dataset_name}.nc"))
+        names.append(study.dataset_name)
+    if compare_wing_mass_policies:
+        study = _STUDY["wing_mass"]
+        definitions.append(dict(
+            axes=[Axis(study.parameter, study.values), Axis("frequency", frequencies)],
+            base=_study_base(params, study, alternative), systems=("flexible",),
+            n_modes=N_MODES, formulation=formulation,
+            out=out_dir / f"{study.dataset_name}_{alternative}.nc"))
+        names.append(f"{study.dataset_name}_{alternative}")
+    found = sweeps(definitions, workers=workers, progress=progress)
+    for name, d in zip(names, definitions):
+        paths[name] = d["out"]
+    t = lap("sweeps", t)
+
+    studies, policy_data = {}, {}
+    for study, ds, d in zip(STUDIES, found, definitions):
+        studies[study.parameter] = locate_peaks(ds, base=d["base"], formulation=formulation,
                                                 progress=progress, workers=workers)
-        studies[study.parameter].to_netcdf(path)  # with the located peaks
-        paths[study.dataset_name] = path
-        t = lap(f"peaks beyond the grid, {study.parameter}", t)
+        studies[study.parameter].to_netcdf(d["out"])  # with the located peaks
+    t = lap("peaks beyond the grid", t)
     policy_data[wing_mass_policy] = studies["wing_mass"]
     if compare_wing_mass_policies:
         import xarray as xr
 
-        alternative = next(p for p in WING_MASS_POLICIES if p != wing_mass_policy)
+        flexible = found[-1]
         study = _STUDY["wing_mass"]
-        path = out_dir / f"{study.dataset_name}_{alternative}.nc"
-        flexible = sweep([Axis(study.parameter, study.values), Axis("frequency", frequencies)],
-                         base=_study_base(params, study, alternative), systems=("flexible",),
-                         n_modes=N_MODES, formulation=formulation, out=path, progress=progress,
-                         workers=workers)
-        paths[f"{study.dataset_name}_{alternative}"] = path
         # the rigid wing has no stiffness: both policies share its sweep
         rigid = studies["wing_mass"][list(flexible.data_vars)].sel(system=["rigid"])
         policy_data[alternative] = locate_peaks(
@@ -2013,7 +2074,7 @@ def reproduce(out_dir, *, params: Parameters | None = None,
                       compat="override", join="outer"),
             base=_study_base(params, study, alternative), formulation=formulation,
             progress=progress, workers=workers)
-        t = lap(f"sweep wing_mass ({alternative} policy, FWS)", t)
+        t = lap(f"peaks beyond the grid, wing_mass ({alternative} policy)", t)
 
     comparisons = compare_numbers(baseline, studies)
     claims = check_claims(baseline, studies)

@@ -21,10 +21,17 @@ ALIGNMENT = 1e-3  # intervals; a mesh point this close to the reversal costs E_i
 class SteadyStateError(RuntimeError):
     """Newton did not find the periodic orbit.
 
+    Parameters
+    ----------
+    message : str
+        What failed and what to try, as shown to the user.
+    residual : float
+        The smallest largest-scaled-residual any attempt reached (dimensionless).
+
     Attributes
     ----------
     residual : float
-        The largest scaled residual reached (dimensionless).
+        As given.
     """
 
     def __init__(self, message: str, residual: float):
@@ -33,8 +40,20 @@ class SteadyStateError(RuntimeError):
 
 
 def collocation(model: Model, mesh: Mesh) -> PeriodicCollocation:
-    """The (cached) collocation residual of ``model`` on ``mesh``; the offset only moves the
-    times at which the force is sampled, so meshes differing in it share one residual."""
+    """The (cached) collocation residual of ``model`` on ``mesh``.
+
+    Parameters
+    ----------
+    model : Model
+        Formulation and mode count.
+    mesh : Mesh
+        The mesh; its ``offset`` only moves the times at which the force is sampled, so
+        meshes differing in it share one residual.
+
+    Returns
+    -------
+    PeriodicCollocation
+    """
     return _collocation(model, dataclasses.replace(mesh, offset=0.0))
 
 
@@ -44,10 +63,23 @@ def _collocation(model, mesh):
 
 
 def state_scale(model: Model, params: Parameters) -> np.ndarray:
-    """Typical size of each state, to scale the unknowns (SI units of the states).
+    """Typical size of each state, to scale the unknowns.
 
     The thorax moves by about the static deflection F0/k; a wing mode by the modal coordinate
     that puts its tip as far out of plane as the rigid rotation moves it.
+
+    Parameters
+    ----------
+    model : Model
+        Gives the wingtip deflection per modal coordinate (kg^-½).
+    params : Parameters
+        Uses ``force_amplitude`` (N), ``thorax_stiffness`` (N/m), ``transmission_ratio``
+        (m/rad), ``wing_length`` (m) and ``frequency`` (Hz).
+
+    Returns
+    -------
+    ndarray, shape (n_states,)
+        In the states' units: m, m kg^½, m/s, m kg^½/s.
     """
     x = params.force_amplitude / params.thorax_stiffness
     tip = np.abs(model.tip_deflection(params))
@@ -84,7 +116,18 @@ class Orbit:
     iterations: int = -1
 
     def evaluate(self, t) -> np.ndarray:
-        """States at times ``t`` (s), from the collocation polynomials; periodic in ``t``."""
+        """States at times ``t``, from the collocation polynomials.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times (s); the orbit is periodic with :attr:`period`.
+
+        Returns
+        -------
+        ndarray, shape (len(t), n_states)
+            SI (m, m kg^½, m/s, m kg^½/s).
+        """
         tau = np.mod(np.atleast_1d(np.asarray(t, dtype=float)) / self.period
                      - self.mesh.offset, 1.0)
         k = self.mesh.intervals
@@ -101,6 +144,7 @@ class Orbit:
 
     @property
     def force(self) -> SineForce:
+        """The muscle force ``F0 sin(2π f t)`` of :attr:`params` (N, with t in s)."""
         return SineForce.from_parameters(self.params)
 
     def metrics(self):
@@ -110,7 +154,13 @@ class Orbit:
         return metrics(self)
 
     def waveforms(self, *, samples: int = 400):
-        """Time series over one period (:class:`flapsim.metrics.Waveforms`, SI)."""
+        """Time series over one period (:class:`flapsim.metrics.Waveforms`, SI).
+
+        Parameters
+        ----------
+        samples : int
+            Uniform samples over one period, from t = 0.
+        """
         from .metrics import waveforms
 
         return waveforms(self, samples=samples)
@@ -271,10 +321,15 @@ def _newton_many(model, params_list, meshes, starts, tolerance, amplitude_factor
             orbits.append(None)
             continue
         points = result.w[i] * scale[i]
+        reversal = None
         if phase:
+            reversal = mesh.offset + result.shift[i] + pinned[i] / mesh.intervals
             mesh, points = _shifted(mesh, points, result.shift[i])
-        orbits.append(Orbit(model, params, mesh, period[i], points,
-                            float(result.residual[i]), int(result.iterations[i])))
+        orbit = Orbit(model, params, mesh, period[i], points, float(result.residual[i]),
+                      int(result.iterations[i]))
+        if reversal is not None:  # the solve put the reversal on that mesh point
+            orbit.__dict__["velocity_reversal"] = float(reversal % 1.0)
+        orbits.append(orbit)
     return orbits
 
 
@@ -363,8 +418,19 @@ def _mesh_distance(a: Mesh, b: Mesh) -> float:
 
 def velocity_reversal(orbit: Orbit) -> float:
     """Normalised time in [0, 1) at which the thorax velocity turns from positive to
-    negative (the top of the stroke), by Newton on the collocation polynomials (cached on
-    the orbit)."""
+    negative (the top of the stroke).
+
+    Parameters
+    ----------
+    orbit : Orbit
+        A steady state.
+
+    Returns
+    -------
+    float
+        Fraction of the period: by Newton on the collocation polynomials, or the mesh point
+        a free-phase solve pinned the reversal to (cached on the orbit).
+    """
     return orbit.velocity_reversal
 
 
@@ -420,7 +486,20 @@ def _transient_start(model, params, mesh, periods=30):
 
 
 def resample(orbit: Orbit, mesh: Mesh) -> np.ndarray:
-    """``orbit``'s states on ``mesh``'s points in normalised time, shape (K, d+1, n_states)."""
+    """``orbit``'s states on ``mesh``'s points, in normalised time.
+
+    Parameters
+    ----------
+    orbit : Orbit
+        The steady state to interpolate (its collocation polynomials).
+    mesh : Mesh
+        The target mesh.
+
+    Returns
+    -------
+    ndarray, shape (intervals, degree + 1, n_states)
+        SI.
+    """
     if orbit.mesh == mesh:
         return orbit.points
     tau = mesh.times.ravel()

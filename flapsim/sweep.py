@@ -16,6 +16,7 @@ Example
 
 from __future__ import annotations
 
+import base64
 import concurrent.futures
 import csv
 import dataclasses
@@ -34,7 +35,7 @@ from .parameters import DESCRIPTIONS as PARAMETER_DESCRIPTIONS
 from .parameters import UNITS as PARAMETER_UNITS
 from .parameters import ParameterError, Parameters
 
-__all__ = ["Axis", "FORMATS", "SYSTEMS", "parse_axis", "sweep"]
+__all__ = ["Axis", "FORMATS", "SYSTEMS", "parse_axis", "sweep", "sweeps"]
 
 #: Wing systems a sweep can cover: rigid wings (0 modes) and flexible wings (``n_modes``).
 SYSTEMS = ("rigid", "flexible")
@@ -49,7 +50,7 @@ METRICS_BATCH = 64
 #: Name of the continuation axis.
 CONTINUATION_AXIS = "frequency"
 SIDECAR_SUFFIX = ".partial.jsonl"
-_SIDECAR_VERSION = 1
+_SIDECAR_VERSION = 2
 
 
 def _metric_fields() -> tuple[str, ...]:
@@ -240,18 +241,25 @@ def _metrics_dict(metrics) -> dict:
 
 
 def _orbit_state(orbit) -> dict:
-    """What a resumed run needs to warm-start from ``orbit`` (JSON-safe, exact floats)."""
+    """What a resumed run needs to warm-start from ``orbit``, JSON-safe and exact (the
+    points as base64 of their float64 bytes: JSON numbers cost ten times as much here)."""
+    points = np.ascontiguousarray(orbit.points, dtype="<f8")
     return {"mesh": dataclasses.asdict(orbit.mesh), "period": float(orbit.period),
-            "points": np.asarray(orbit.points).tolist(), "residual": float(orbit.residual),
-            "iterations": int(orbit.iterations)}
+            "shape": list(points.shape),
+            "points": base64.b64encode(points.tobytes()).decode("ascii"),
+            "residual": float(orbit.residual), "iterations": int(orbit.iterations),
+            "velocity_reversal": float(orbit.velocity_reversal)}
 
 
 def _orbit_from_state(model, params, state: dict):
     from .collocation import Mesh
 
-    return _steady.Orbit(model, params, Mesh(**state["mesh"]), state["period"],
-                         np.asarray(state["points"], dtype=float), state["residual"],
-                         state["iterations"])
+    points = np.frombuffer(base64.b64decode(state["points"]), dtype="<f8").reshape(
+        state["shape"]).copy()
+    orbit = _steady.Orbit(model, params, Mesh(**state["mesh"]), state["period"], points,
+                          state["residual"], state["iterations"])
+    orbit.__dict__["velocity_reversal"] = state["velocity_reversal"]  # as the run had it
+    return orbit
 
 
 def _solve_runs(tasks, on_record=None, keep_orbits=True) -> list[dict]:
@@ -640,6 +648,80 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
             _write_csv(out, axes, systems, records, n_natural)
         sidecar.remove()
     return ds
+
+
+def sweeps(definitions, *, workers: int | None = None, progress: bool | None = None):
+    """Several sweeps at once, such as a paper's parameter studies, over ``workers``
+    processes.
+
+    Each sweep runs in one process, its runs in lockstep batches (as :func:`sweep` with
+    ``workers=1``); whole sweeps go to the workers.  For a handful of sweeps of a few
+    continuation runs each this uses the cores better than splitting every sweep's runs
+    (smaller batches, and a pool per sweep).
+
+    Parameters
+    ----------
+    definitions : sequence of dict
+        The keyword arguments of each :func:`sweep` (``axes`` and any of ``base``,
+        ``systems``, ``n_modes``, ``formulation``, ``out``); ``workers`` and ``progress``
+        are set here.
+    workers : int, optional
+        Processes (default ``min(2, os.cpu_count())``; 1: one after the other, here).
+    progress : bool, optional
+        A progress bar over the sweeps on stderr (default: when stderr is a terminal).
+
+    Returns
+    -------
+    list of xarray.Dataset
+        One per definition, in order, as :func:`sweep` returns it.
+
+    Raises
+    ------
+    ValueError
+        As :func:`sweep` does, for the first invalid definition.
+    """
+    definitions = [dict(d, workers=1, progress=False) for d in definitions]
+    for d in definitions:
+        if "axes" not in d:
+            raise ValueError(f"sweep definition {d!r} has no 'axes'")
+    if workers is None:
+        workers = min(2, os.cpu_count() or 1)
+    if not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers = {workers!r}: expected an integer >= 1")
+    if progress is None:
+        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(definitions), unit="sweep", desc="flapsim sweeps", file=sys.stderr)
+    results = [None] * len(definitions)
+    try:
+        if workers == 1 or len(definitions) == 1:
+            for i, d in enumerate(definitions):
+                results[i] = sweep(**d)
+                if bar is not None:
+                    bar.update(1)
+        else:
+            for d in definitions:  # build and compile in the parent: forked workers inherit it
+                for system in d.get("systems", SYSTEMS):
+                    _warm_up(_Task({}, system, d.get("n_modes", 1),
+                                   d.get("formulation", "paper"), (), {}))
+            with concurrent.futures.ProcessPoolExecutor(
+                    max_workers=min(workers, len(definitions))) as pool:
+                futures = {pool.submit(_sweep_worker, d): i for i, d in enumerate(definitions)}
+                for future in concurrent.futures.as_completed(futures):
+                    results[futures[future]] = future.result()
+                    if bar is not None:
+                        bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return results
+
+
+def _sweep_worker(definition):
+    return sweep(**definition)
 
 
 def _write_csv(path: Path, axes, systems, records, n_natural) -> None:

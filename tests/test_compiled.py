@@ -6,7 +6,7 @@ import pytest
 
 import flapsim
 from flapsim.collocation import Mesh, PeriodicCollocation
-from flapsim.compiled import Batched
+from flapsim.compiled import Batched, condense
 from flapsim.steady import state_scale
 
 
@@ -67,6 +67,14 @@ def test_condensed_newton_step_equals_the_dense_solve(n_modes):
     values, jacobian, _ = problem._evaluate(w[None], force[None], np.array([1 / 25]),
                                             scale[None], p[None])
     step = problem._newton_step(values, jacobian)[0][0]
+    for compiled in (True, False):  # the compiled kernel and its NumPy fallback agree
+        known = values[:, :, None, :]
+        parts = condense(jacobian, known, model.n_states, compiled=compiled)
+        if compiled:
+            reference = parts
+        else:
+            for a, b in zip(parts, reference):
+                np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-13)
 
     symbol = ca.SX.sym("w", problem.n_unknowns)
     residual = problem.residual(symbol, force.ravel(), 1 / 25, scale, p)
@@ -92,6 +100,7 @@ def test_free_phase_newton_lands_a_mesh_point_on_the_reversal(n_modes):
     velocity = orbit.points[:, 0, model.n_coordinates]
     scale = state_scale(model, params)[model.n_coordinates]
     assert np.min(np.abs(velocity)) / scale < 1e-10
-    gap = (steady.velocity_reversal(orbit) - orbit.mesh.offset) * orbit.mesh.intervals % 1
+    # the reversal found afresh on the polynomials (not the one the solve recorded)
+    gap = (steady._velocity_reversal(orbit) - orbit.mesh.offset) * orbit.mesh.intervals % 1
     assert min(gap, 1 - gap) < 1e-8  # in intervals
     assert orbit.metrics().energy_input == pytest.approx(cold.metrics().energy_input, rel=1e-9)
