@@ -49,7 +49,23 @@ def _emit_function(lines, printer, name, inputs, outputs, prefix):
 
 
 def emit(system: WingThorax, formulation: str, versions: dict[str, str]) -> str:
-    """The source of one generated module."""
+    """The source of one generated module.
+
+    Parameters
+    ----------
+    system : WingThorax
+        The derived system (:func:`~.model.derive`).
+    formulation : str
+        Its formulation's name, recorded in the module (``"paper"`` or ``"exact"``).
+    versions : dict of str to str
+        The ``"sympy"`` and ``"casadi"`` versions, recorded in the module's header.
+
+    Returns
+    -------
+    str
+        Python source whose ``build()`` makes the CasADi SX functions ``dynamics``,
+        ``energies``, ``powers`` and ``aero_force`` (SI units).
+    """
     eom = system.equations
     a = system.assumptions
     printer = CasadiPrinter()

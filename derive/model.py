@@ -72,19 +72,75 @@ FORMULATIONS = {
 
 
 def assumptions_for(formulation: str, n_modes: int) -> Assumptions:
-    """The assumptions of a named formulation (``"paper"`` or ``"exact"``)."""
+    """The assumptions of a named formulation (``"paper"`` or ``"exact"``).
+
+    Parameters
+    ----------
+    formulation : {"paper", "exact"}
+        A key of :data:`FORMULATIONS`.
+    n_modes : int
+        Wing modes kept, 0 for rigid wings.
+
+    Returns
+    -------
+    Assumptions
+    """
     if formulation not in FORMULATIONS:
         raise ValueError(f"formulation = {formulation!r}: expected one of {tuple(FORMULATIONS)}")
     return Assumptions(n_modes=n_modes, **FORMULATIONS[formulation])
 
 
 def signed_square(v):
+    """``v|v|``: the square that keeps the sign of ``v``, as drag needs.
+
+    Parameters
+    ----------
+    v : sympy.Expr
+        A velocity (m/s) or rate (rad/s).
+
+    Returns
+    -------
+    sympy.Expr
+        ``v |v|``, in the units of ``v`` squared.
+    """
     return v * sp.Abs(v)
 
 
 @dataclass(frozen=True)
 class WingThorax:
-    """The derived system: equations of motion plus the energies and powers flapsim reports."""
+    """The derived system: equations of motion plus the energies and powers flapsim reports.
+
+    Every expression is in the symbols of ``equations`` (coordinates, speeds, accelerations),
+    ``muscle_force`` and ``parameters``, SI units throughout.
+
+    Attributes
+    ----------
+    assumptions : Assumptions
+        What it was derived under.
+    equations : EquationsOfMotion
+        ``mass_matrix · q̈ = forcing`` in q = (x (m), q_k (m kg^½)).
+    parameters : list of sympy.Symbol
+        The parameter vector's symbols, in order: ``thorax_mass`` (kg), ``thorax_stiffness``
+        (N/m), ``transmission_ratio`` (m/rad), ``drag_coefficient`` (1), ``fluid_density``
+        (kg/m³), the clamped-wing frequencies ``omega_k`` (rad/s), then the coefficients.
+    coefficients : dict of str to Coefficient
+        The spanwise coefficients used, by name (:class:`~.spanwise.Coefficient`).
+    muscle_force : sympy.Symbol
+        The muscle force F on the thorax (N).
+    kinetic_energy : sympy.Expr
+        T of the thorax and both wings (J).
+    thorax_potential_energy : sympy.Expr
+        ½ k x² (J).
+    wing_potential_energy : sympy.Expr
+        Strain energy of both wings (J).
+    drag_power : sympy.Expr
+        Power of the drag forces the equations use (W, <= 0 when dissipative).
+    truncation_power : sympy.Expr
+        Power of the terms the inertia truncation drops (W), so that
+        d/dt(T + U) = F ẋ + drag_power + truncation_power; 0 for ``inertia="exact"``.
+    aero_force : sympy.Expr
+        The aerodynamic force normal to the wings, both wings (N).
+    """
 
     assumptions: Assumptions
     equations: EquationsOfMotion
@@ -100,7 +156,18 @@ class WingThorax:
 
 
 def derive(assumptions: Assumptions) -> WingThorax:
-    """Derive the wing–thorax equations of motion under ``assumptions``."""
+    """Derive the wing–thorax equations of motion under ``assumptions``.
+
+    Parameters
+    ----------
+    assumptions : Assumptions
+        Mode count and the named assumptions (see :func:`assumptions_for`).
+
+    Returns
+    -------
+    WingThorax
+        The equations of motion, energies and powers, in SI units.
+    """
     n = assumptions.n_modes
     sym = sp.Symbol
     thorax_mass, thorax_stiffness = sym("thorax_mass"), sym("thorax_stiffness")
@@ -173,7 +240,27 @@ def derive(assumptions: Assumptions) -> WingThorax:
 
 
 def drag_law(assumptions, normal_velocity, theta_rate, deflection_rate, rho_cd):
-    """Quadratic drag per unit area, ``−½ ρ C_D v|v|``, normal to the wing (eq. 15)."""
+    """Quadratic drag per unit area, ``−½ ρ C_D v|v|``, normal to the wing (eq. 15).
+
+    Parameters
+    ----------
+    assumptions : Assumptions
+        ``assumptions.drag`` picks the whole ``v|v|`` (``"quadrature"``) or its first order
+        in Ẇ (``"linearised"``).
+    normal_velocity : sympy.Expr
+        Velocity of a wing point normal to the wing, ``y θ̇ + Ẇ`` (m/s).
+    theta_rate : sympy.Expr
+        Rate of the rigid rotation θ̇ (rad/s).
+    deflection_rate : sympy.Expr
+        Rate of the deformation Ẇ(y) (m/s).
+    rho_cd : sympy.Expr
+        Fluid density times drag coefficient, ρ C_D (kg/m³).
+
+    Returns
+    -------
+    sympy.Expr
+        The drag pressure (N/m² = Pa), in ``y`` and the arguments' symbols.
+    """
     if assumptions.drag == "quadrature":
         return -rho_cd * signed_square(normal_velocity) / 2
     # first order in Ẇ; |yθ̇| = y|θ̇| since y >= 0 on the span (paper-notes items 2, 3)

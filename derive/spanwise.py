@@ -17,7 +17,18 @@ y = sp.Symbol("y", positive=True)  # span coordinate, root at y = 0
 
 
 def mode_symbols(n_modes: int) -> list[sp.Symbol]:
-    """Symbols standing for the mode values ``phi_k(y)`` at a point of the span."""
+    """Symbols standing for the mode values ``phi_k(y)`` at a point of the span.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of wing modes.
+
+    Returns
+    -------
+    list of sympy.Symbol
+        ``phi1 … phiN`` (mass-normalised modes, kg^-½).
+    """
     return [sp.Symbol(f"phi{k + 1}") for k in range(n_modes)]
 
 
@@ -25,9 +36,25 @@ def mode_symbols(n_modes: int) -> list[sp.Symbol]:
 class Coefficient:
     """One spanwise integral ``∫ y**y_power * prod(phi_k for k in modes) d(measure)``.
 
-    ``measure`` is ``"mass"`` (dm, so values carry kg) or ``"area"`` (dS, m²).  ``modes`` are
-    0-based indices.  Quadrature coefficients (``measure="node"``) are the node position, the
-    area weight, or a mode value at Gauss node ``node``.
+    Quadrature coefficients (``measure`` starting ``"node_"``) are instead the node position,
+    the area weight, or a mode value at Gauss node ``node``.
+
+    Attributes
+    ----------
+    name : str
+        The coefficient's symbol name, e.g. ``"mass_y1_phi1"`` or ``"node3_weight"``.
+    measure : {"mass", "area", "node_y", "node_weight", "node_phi"}
+        ``"mass"``: over dm (kg); ``"area"``: over dS (m²); ``"node_y"``: the node's span
+        position (m); ``"node_weight"``: its area weight (m²); ``"node_phi"``: the value of
+        mode ``modes[0]`` there (kg^-½).
+    y_power : int
+        Power of the span coordinate y (m) in the integrand.
+    modes : tuple of int
+        0-based indices of the mode factors ``phi_k`` (kg^-½ each), sorted.
+    node : int
+        0-based Gauss node of a quadrature coefficient; -1 for an integral.
+
+    The value is filled in at run time, in SI: kg or m² times m^y_power times kg^-½ per mode.
     """
 
     name: str
@@ -38,10 +65,27 @@ class Coefficient:
 
     @property
     def symbol(self) -> sp.Symbol:
+        """The SymPy symbol named :attr:`name` that stands for the coefficient."""
         return sp.Symbol(self.name)
 
 
 def coefficient(measure: str, y_power: int, modes: tuple[int, ...]) -> Coefficient:
+    """The coefficient ``∫ y**y_power * prod(phi_k for k in modes) d(measure)``, named.
+
+    Parameters
+    ----------
+    measure : {"mass", "area"}
+        Integrate over dm (kg) or dS (m²).
+    y_power : int
+        Power of the span coordinate y (m).
+    modes : tuple of int
+        0-based indices of the mode factors ``phi_k`` (kg^-½), in any order.
+
+    Returns
+    -------
+    Coefficient
+        Named ``<measure>_y<y_power>_phi<k+1>…``, e.g. ``"area_y1_phi1"``.
+    """
     modes = tuple(sorted(modes))
     name = f"{measure}_y{y_power}" + "".join(f"_phi{k + 1}" for k in modes)
     return Coefficient(name=name, measure=measure, y_power=y_power, modes=modes)
@@ -65,7 +109,21 @@ class SpanIntegrator:
         self.used: dict[str, Coefficient] = {}
 
     def integrate(self, integrand: sp.Expr, measure: str) -> sp.Expr:
-        """``∫ integrand d(measure)``; factors free of ``y`` and ``phi`` are constants."""
+        """``∫ integrand d(measure)``; factors free of ``y`` and ``phi`` are constants.
+
+        Parameters
+        ----------
+        integrand : sympy.Expr
+            A polynomial in the span coordinate ``y`` (m) and the mode values ``phi_k``
+            (kg^-½), whose other factors are constants.
+        measure : {"mass", "area"}
+            Integrate over dm (kg) or dS (m²).
+
+        Returns
+        -------
+        sympy.Expr
+            The integral, linear in the coefficient symbols it uses (recorded in ``used``).
+        """
         poly = sp.Poly(sp.expand(integrand), y, *self.phi)
         total = sp.Integer(0)
         for powers, factor in poly.terms():
@@ -87,6 +145,13 @@ class SpanQuadrature:
 
     ``∫ g(y, phi(y)) dS ≈ Σ_g W_g g(y_g, phi(y_g))``.  Node positions ``y_g``, area weights
     ``W_g`` and mode values ``phi_k(y_g)`` are coefficients filled in at run time.
+
+    Parameters
+    ----------
+    n_modes : int
+        Number of wing modes.
+    n_nodes : int
+        Gauss nodes along the span.
     """
 
     def __init__(self, n_modes: int, n_nodes: int):
@@ -102,7 +167,22 @@ class SpanQuadrature:
         return c.symbol
 
     def integrate(self, integrand, phi: list[sp.Symbol]) -> sp.Expr:
-        """``∫ integrand dS`` where ``integrand`` is an expression in ``y`` and ``phi``."""
+        """``∫ integrand dS`` where ``integrand`` is an expression in ``y`` and ``phi``.
+
+        Parameters
+        ----------
+        integrand : sympy.Expr
+            Any expression in the span coordinate ``y`` (m) and ``phi`` (not necessarily
+            polynomial, e.g. ``v|v|``).
+        phi : list of sympy.Symbol
+            The mode-value symbols in ``integrand`` (:func:`mode_symbols`), kg^-½.
+
+        Returns
+        -------
+        sympy.Expr
+            ``Σ_g W_g · integrand(y_g, phi(y_g))`` in the node coefficients (recorded in
+            ``used``); W_g in m².
+        """
         total = sp.Integer(0)
         for g in range(self.n_nodes):
             at_node = {y: self._node("y", g)}

@@ -248,7 +248,20 @@ COMMANDS = {"steady": _steady, "sweep": _sweep, "reproduce": _reproduce, "modes"
 
 
 def main(argv=None) -> int:
-    """Run the ``flapsim`` command; returns the exit status."""
+    """Run the ``flapsim`` command; returns the exit status.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line after ``flapsim`` (e.g. ``["steady", "--json"]``); None reads
+        ``sys.argv[1:]``.  Parameter values on it are SI.
+
+    Returns
+    -------
+    int
+        Exit status: 0 on success, 1 when a sweep has failed points, 2 on bad input or an
+        error, 130 when interrupted.
+    """
     from .model import StaleGeneratedCodeError
     from .steady import SteadyStateError
 

@@ -27,6 +27,18 @@ class SineForce:
 
     @classmethod
     def from_parameters(cls, params: Parameters) -> SineForce:
+        """The muscle force of ``params``.
+
+        Parameters
+        ----------
+        params : Parameters
+            Its ``force_amplitude`` (N) and ``frequency`` (Hz) are used.
+
+        Returns
+        -------
+        SineForce
+            ``F(t) = force_amplitude · sin(2π · frequency · t)`` (N).
+        """
         return cls(params.force_amplitude, params.frequency)
 
     @property

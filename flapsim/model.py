@@ -40,7 +40,25 @@ def _check_formulation(formulation, n_modes):
 
 
 def load_generated(formulation: str, n_modes: int):
-    """Import ``generated/<formulation>_modes<N>.py``, checking it is current."""
+    """Import ``generated/<formulation>_modes<N>.py``, checking it is current.
+
+    Parameters
+    ----------
+    formulation : {"paper", "exact"}
+        The formulation (see :func:`model`).
+    n_modes : int
+        Wing modes kept, 0 (rigid wings) to ``MAX_MODES``.
+
+    Returns
+    -------
+    module
+        The generated module: ``build()``, ``PARAMETERS``, ``COEFFICIENTS``, … (SI units).
+
+    Raises
+    ------
+    StaleGeneratedCodeError
+        If the module was derived from other sources than the current ``derive/``.
+    """
     from .derive import derivation_hash  # imports no SymPy
 
     _check_formulation(formulation, n_modes)
@@ -67,7 +85,24 @@ def _wing(wing_mass, wing_length, wing_width, wing_thickness, wing_frequency, yo
 
 def wing_for(params: Parameters, *, n_modes: int, n_elements: int = 100) -> WingModes:
     """The wing's modes for ``params`` (cached): uniform beam, E tuned to ``wing_frequency``
-    unless ``youngs_modulus`` is given."""
+    unless ``youngs_modulus`` is given.
+
+    Parameters
+    ----------
+    params : Parameters
+        The wing's fields are used: ``wing_mass`` (kg), ``wing_length``, ``wing_width``,
+        ``wing_thickness`` (m), ``wing_frequency`` (Hz) and ``youngs_modulus`` (Pa or None).
+    n_modes : int
+        Modes to compute; at least one is computed, even for 0 (rigid wings still need the
+        spanwise integrals).
+    n_elements : int
+        Hermite beam elements of the wing model.
+
+    Returns
+    -------
+    WingModes
+        Mass-normalised clamped-free modes (SI units).
+    """
     return _wing(params.wing_mass, params.wing_length, params.wing_width, params.wing_thickness,
                  params.wing_frequency, params.youngs_modulus, n_modes, n_elements)
 
@@ -81,6 +116,8 @@ class Model:
 
     Attributes
     ----------
+    generated : module
+        The generated code the equations come from (:func:`load_generated`).
     formulation : str
         ``"paper"`` or ``"exact"`` (see ``shared/paper-notes.md``).
     n_modes : int
@@ -96,18 +133,23 @@ class Model:
 
     @property
     def n_coordinates(self) -> int:
+        """Number of generalised coordinates, ``n_modes + 1`` (x and the q_k)."""
         return self.n_modes + 1
 
     @property
     def n_states(self) -> int:
+        """Length of the state ``z = (q, q̇)``, ``2 · n_coordinates``."""
         return 2 * self.n_coordinates
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
+        """Names of the entries of the generated functions' parameter vector ``p``, in order."""
         return self.generated.PARAMETERS
 
     @functools.cached_property
     def functions(self) -> dict[str, ca.Function]:
+        """The generated CasADi functions ``dynamics``, ``energies``, ``powers`` and
+        ``aero_force``, by name (SI units; see the generated module's docstring)."""
         return self.generated.build()
 
     @functools.cached_property
@@ -122,7 +164,13 @@ class Model:
         return ca.Function("ode", [z, force, p], [rate], ["z", "muscle_force", "p"], ["rate"])
 
     def wing(self, params: Parameters) -> WingModes:
-        """The wing's modes for ``params``."""
+        """The wing's modes for ``params``.
+
+        Parameters
+        ----------
+        params : Parameters
+            The wing's fields are used (see :func:`wing_for`).
+        """
         return wing_for(params, n_modes=self.n_modes, n_elements=self.n_elements)
 
     def parameter_vector(self, params: Parameters) -> np.ndarray:
@@ -131,6 +179,16 @@ class Model:
         The forcing (``force_amplitude``, ``frequency``) is not part of it: the muscle force
         is an input of the generated functions.  So every point of a frequency sweep shares
         one vector.
+
+        Parameters
+        ----------
+        params : Parameters
+            The system's parameters (SI units).
+
+        Returns
+        -------
+        ndarray
+            Shape (len(parameter_names),), ordered as :attr:`parameter_names`.
         """
         key = tuple(getattr(params, name) for name in _NOT_FORCING)
         vector = self._vectors.get(key)
@@ -173,11 +231,33 @@ class Model:
         return shapes[modes[0], node]
 
     def tip_deflection(self, params: Parameters) -> np.ndarray:
-        """``φ_k(L)`` (kg^-½): the wingtip deflection W(L) per modal coordinate."""
+        """``φ_k(L)`` (kg^-½): the wingtip deflection W(L) per modal coordinate.
+
+        Parameters
+        ----------
+        params : Parameters
+            The wing's fields are used (see :func:`wing_for`).
+
+        Returns
+        -------
+        ndarray
+            Shape (n_modes,), in kg^-½ (W(L) in m is ``Σ_k φ_k(L) q_k``, q_k in m kg^½).
+        """
         return np.asarray(self.wing(params).tip_deflection_per_modal_coordinate())[:self.n_modes]
 
     def natural_frequencies(self, params: Parameters) -> np.ndarray:
-        """Linear natural frequencies of the coupled system about rest (Hz), drag left out."""
+        """Linear natural frequencies of the coupled system about rest (Hz), drag left out.
+
+        Parameters
+        ----------
+        params : Parameters
+            The system's parameters (SI units); the forcing is not used.
+
+        Returns
+        -------
+        ndarray
+            Shape (n_coordinates,), ascending, in Hz.
+        """
         return _natural_frequencies(self, self.parameter_vector(params).tobytes()).copy()
 
     def _natural_frequencies(self, p: np.ndarray) -> np.ndarray:
@@ -197,7 +277,13 @@ class Model:
                            ["q", "p"], ["mass_matrix", "stiffness"])
 
     def youngs_modulus(self, params: Parameters) -> float:
-        """Young's modulus of the wing used (Pa): tuned, or ``params.youngs_modulus``."""
+        """Young's modulus of the wing used (Pa): tuned, or ``params.youngs_modulus``.
+
+        Parameters
+        ----------
+        params : Parameters
+            The wing's fields are used (see :func:`wing_for`).
+        """
         return float(self.wing(params).beam.youngs_modulus)
 
 

@@ -192,12 +192,34 @@ class Beam:
         return out
 
     def bending_stiffness(self, y) -> np.ndarray:
-        """Bending stiffness ``E I = E w h^3 / 12`` at ``y`` (m), in N m^2."""
+        """Bending stiffness ``E I = E w h^3 / 12`` at ``y`` (m), in N m^2.
+
+        Parameters
+        ----------
+        y : array_like
+            Spanwise positions (m), ``0 <= y <= length``.
+
+        Returns
+        -------
+        ndarray
+            ``E I`` with the shape of ``y`` (N m^2).
+        """
         h = self.evaluate("thickness", y)
         return self.evaluate("youngs_modulus", y) * self.evaluate("width", y) * h**3 / 12.0
 
     def mass_per_length(self, y) -> np.ndarray:
-        """Mass per unit span ``mu = rho w h`` at ``y`` (m), in kg/m."""
+        """Mass per unit span ``mu = rho w h`` at ``y`` (m), in kg/m.
+
+        Parameters
+        ----------
+        y : array_like
+            Spanwise positions (m), ``0 <= y <= length``.
+
+        Returns
+        -------
+        ndarray
+            ``mu`` with the shape of ``y`` (kg/m).
+        """
         return self.evaluate("density", y) * self.evaluate("width", y) * self.evaluate("thickness", y)
 
     def mass(self) -> float:
