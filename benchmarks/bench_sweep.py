@@ -3,9 +3,9 @@
 4 parameters × 3 values × 2 systems × 81 frequencies (15–35 Hz) = 1,944 steady states,
 paper formulation, hawkmoth defaults otherwise.  It times:
 - the sweep engine, after a warm-up that builds and compiles the functions (start-up is not
-  counted): each sweep in this process (``sweep(workers=1)``: the runs of a system solved in
-  lockstep, batched), each sweep with a pool of 2 that splits its runs (``workers=2``), and
-  the four sweeps given whole to a pool of 2 (``sweeps(workers=2)``);
+  counted; best of 2): the four sweeps one by one (``sweep``: each sweep's runs of a system
+  in lockstep) and together (``sweeps``: the runs of a system from all four sweeps in
+  lockstep, 12 at a time), each in this process and over a pool of 2 processes;
 - the transient route, the paper's procedure: CVODES from rest over 50 wingbeats per point,
   at the tolerances that match the orbits' input energy to ~1e-7.  Running all 1,944 takes
   minutes, so it is timed on every ``--stride``-th frequency of every run (all of them with
@@ -40,11 +40,12 @@ def run_study(route):
     """The four sweeps by one route; (wall time in s, datasets)."""
     definitions = [dict(axes=[Axis(name, values), Axis("frequency", FREQUENCIES)],
                         systems=SYSTEMS) for name, values in STUDIES]
+    together, workers = route
     start = time.perf_counter()
-    if route == "sweeps":
-        datasets = sweeps(definitions, workers=2, progress=False)
+    if together:
+        datasets = sweeps(definitions, workers=workers, progress=False)
     else:
-        datasets = [sweep(**d, workers=route, progress=False) for d in definitions]
+        datasets = [sweep(**d, workers=workers, progress=False) for d in definitions]
     return time.perf_counter() - start, datasets
 
 
@@ -58,12 +59,13 @@ def main():
     # warm-up: build and compile every model and function once (start-up, not counted)
     sweep([Axis("frequency", FREQUENCIES[:3])], systems=SYSTEMS, workers=1, progress=False)
 
-    routes = {1: "sweep, 1 process (each system's runs in lockstep)",
-              2: "sweep, 2 processes per sweep (runs split)",
-              "sweeps": "sweeps, 2 processes (whole sweeps to each)"}
+    routes = {(False, 1): "sweep() one by one, 1 process",
+              (False, 2): "sweep() one by one, 2 processes (runs split)",
+              (True, 1): "sweeps() together, 1 process",
+              (True, 2): "sweeps() together, 2 processes"}
     results = {route: min((run_study(route) for _ in range(2)), key=lambda r: r[0])
                for route in routes}
-    datasets = results[1][1]
+    datasets = results[False, 1][1]
     for route in routes:  # every route gives the same numbers
         for a, b in zip(datasets, results[route][1]):
             np.testing.assert_allclose(a["energy_input"].values, b["energy_input"].values,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +17,9 @@ from .parameters import Parameters
 DEFAULT_MESH = Mesh()
 TOLERANCE = 1e-9  # on the scaled residual: states in units of their typical size
 ALIGNMENT = 1e-3  # intervals; a mesh point this close to the reversal costs E_in ~1e-9
+# along a continuation, the secant through the last two orbits; quadratic (2) saves only 6 %
+# of the Newton iterations of the Section 3.4 study and costs a third resampling
+EXTRAPOLATION_ORDER = 1
 
 
 class SteadyStateError(RuntimeError):
@@ -368,9 +372,10 @@ def extrapolate(history, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     Parameters
     ----------
     history : sequence of Orbit
-        Earlier orbits of a continuation in frequency, oldest first (at least one).  With
-        one, its states are the start; with two or more, the secant through the last two,
-        in frequency.
+        Earlier orbits of a continuation in frequency, oldest first (at least one).  The
+        start is the polynomial in frequency through the last ones (at most
+        :data:`EXTRAPOLATION_ORDER` + 1, at distinct frequencies), states and stroke
+        reversal alike: with one orbit, that orbit.
     params : Parameters
         Where the next orbit is sought (SI).
     mesh : Mesh
@@ -384,25 +389,29 @@ def extrapolate(history, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     start : ndarray, shape (intervals, degree + 1, n_states)
         States at the mesh points (SI).
     """
-    last = history[-1]
-    before = history[-2] if len(history) > 1 else None
-    step = 0.0
-    if before is not None and before.params.frequency != last.params.frequency:
-        step = (params.frequency - last.params.frequency) / (
-            last.params.frequency - before.params.frequency)
+    # Lagrange extrapolation in frequency through the last orbits (up to three, distinct
+    # frequencies): weights sum to one, so one orbit means "start from it"
+    used = []
+    for orbit in reversed(history):
+        if len(used) == EXTRAPOLATION_ORDER + 1:
+            break
+        if all(orbit.params.frequency != o.params.frequency for o in used):
+            used.append(orbit)
+    last = used[0]
+    f = [o.params.frequency for o in used]
+    weights = [math.prod((params.frequency - f[j]) / (f[i] - f[j])
+                         for j in range(len(f)) if j != i) for i in range(len(f))]
     if align:
-        reversal = velocity_reversal(last)
-        if step:
-            drift = reversal - velocity_reversal(before)
-            reversal += step * (drift - round(drift))  # the shortest way round the period
+        origin = velocity_reversal(last)
+        drifts = [velocity_reversal(o) - origin for o in used]
+        # each reversal the shortest way round the period from the last one
+        reversal = origin + sum(w * (d - round(d)) for w, d in zip(weights, drifts))
         target = mesh.aligned(reversal)
-        if step == 0 and _same_grid(target, last.mesh) and \
+        if len(used) == 1 and _same_grid(target, last.mesh) and \
                 _mesh_distance(target, last.mesh) < ALIGNMENT:
             target = last.mesh  # already aligned: keep its force samples, Newton starts solved
         mesh = target
-    start = resample(last, mesh)
-    if step:
-        start = start + step * (start - resample(before, mesh))
+    start = sum(w * resample(o, mesh) for w, o in zip(weights, used))
     return mesh, start
 
 

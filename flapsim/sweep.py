@@ -44,12 +44,13 @@ FORMATS = (".nc", ".csv")
 #: Halvings of a failed continuation step before a cold start.
 HALVINGS = 3
 #: Continuation runs a worker solves together, in lockstep (a checkpoint after each job).
-LOCKSTEP = 4
+LOCKSTEP = 8
 #: Points whose metrics are evaluated together (and checkpointed together) in a lockstep job.
 METRICS_BATCH = 64
 #: Name of the continuation axis.
 CONTINUATION_AXIS = "frequency"
 SIDECAR_SUFFIX = ".partial.jsonl"
+_KEEP = _steady.EXTRAPOLATION_ORDER + 1  # orbits of a run the next start is built from
 _SIDECAR_VERSION = 2
 
 
@@ -173,6 +174,8 @@ class _Task:
     formulation: str
     points: tuple  # ((index tuple, {name: value}), ...) in continuation order
     done: dict  # index -> stored orbit (or None) of the points already finished: skipped
+    sweep: int = 0  # which of the sweeps solved together it belongs to
+    keep_orbits: bool = False  # records carry their orbits (for the sweep's checkpoint file)
 
 
 def _system_modes(system: str, n_modes: int) -> int:
@@ -262,16 +265,17 @@ def _orbit_from_state(model, params, state: dict):
     return orbit
 
 
-def _solve_runs(tasks, on_record=None, keep_orbits=True) -> list[dict]:
+def _solve_runs(tasks, on_record=None) -> list[dict]:
     """Solve continuation runs of one system in lockstep; call ``on_record`` with each
     finished point's record.
 
-    The j-th points of all the runs are solved together: one batched Newton from the secant
-    through each run's last two orbits (:func:`flapsim.steady.extrapolate`).  A point whose
+    The j-th points of all the runs are solved together: one batched Newton from each run's
+    extrapolated last orbits (the secant: :func:`flapsim.steady.extrapolate`).  A point whose
     batched Newton fails is retried on its own (:func:`_solve_point`: halved steps, then a
     cold start).  Metrics are evaluated, and records passed on, :data:`METRICS_BATCH` points
-    at a time; with ``keep_orbits`` each record of a continuation run carries its orbit,
-    for the checkpoint file (a resume warm-starts from it).
+    at a time.  Each record names its task's sweep; for a task with ``keep_orbits`` each
+    record of a continuation run carries its orbit, for the checkpoint file (a resume
+    warm-starts from it).
     """
     from . import model as build_model
     from .metrics import metrics_of
@@ -304,7 +308,7 @@ def _solve_runs(tasks, on_record=None, keep_orbits=True) -> list[dict]:
                 if index in task.done:  # resumed: continue from the stored orbit, as if never stopped
                     if task.done[index] is not None:
                         history[r] = (history[r] + [_orbit_from_state(model, params,
-                                                                      task.done[index])])[-2:]
+                                                                      task.done[index])])[-_KEEP:]
                     continue
                 pending.append((r, index, params))
             if not pending:
@@ -327,11 +331,12 @@ def _solve_runs(tasks, on_record=None, keep_orbits=True) -> list[dict]:
                 found.append((r, orbit))
             orbits = dict(found)
             for r, index, params in pending:
-                record = {"index": list(index), "system": tasks[r].system, "metrics": None,
+                record = {"sweep": tasks[r].sweep, "index": list(index),
+                          "system": tasks[r].system, "metrics": None,
                           "failure": failures.get(r, "")}
                 if r in orbits:
-                    history[r] = (history[r] + [orbits[r]])[-2:]
-                    if keep_orbits and len(tasks[r].points) > 1:  # to warm-start a resume
+                    history[r] = (history[r] + [orbits[r]])[-_KEEP:]
+                    if tasks[r].keep_orbits and len(tasks[r].points) > 1:  # for a resume
                         record["orbit"] = _orbit_state(orbits[r])
                 unfinished.append((record, orbits.get(r)))
             if len(unfinished) >= METRICS_BATCH:
@@ -355,8 +360,8 @@ def _warm_up(task: _Task) -> None:
 
 
 def _run_worker(job) -> list[dict]:
-    """Process-pool entry point: ``job`` = (runs, keep_orbits); return their records."""
-    return _solve_runs(job[0], keep_orbits=job[1])
+    """Process-pool entry point: solve a job's runs, return their records."""
+    return _solve_runs(job)
 
 
 def _jobs(tasks, workers: int):
@@ -503,9 +508,40 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
         On an invalid definition, an unsupported ``out`` extension, or a partial file of
         another sweep.
     """
-    import xarray as xr
+    workers, progress = _resources(workers, progress)
+    plan = _plan(axes, base=base, systems=systems, n_modes=n_modes, formulation=formulation,
+                 out=out)
+    _execute([plan], workers=workers, progress=progress, desc="flapsim sweep")
+    return _assemble(plan)
 
-    from .metrics import DESCRIPTIONS, UNITS
+
+def _resources(workers, progress):
+    if workers is None:
+        workers = min(2, os.cpu_count() or 1)
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"workers = {workers!r}: expected an integer >= 1")
+    if progress is None:
+        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return workers, progress
+
+
+@dataclass
+class _Plan:
+    """One sweep, checked: its definition, checkpoint file, tasks and records so far."""
+
+    axes: list
+    systems: tuple
+    n_modes: int
+    formulation: str
+    base: Parameters
+    out: Path | None
+    sidecar: _Sidecar | None
+    records: list  # finished points (loaded from the checkpoint, then solved)
+    tasks: list
+
+
+def _plan(axes, *, base=None, systems=SYSTEMS, n_modes=1, formulation="paper", out=None,
+          index=0) -> _Plan:
     from .model import _check_formulation
 
     axes = list(axes)
@@ -524,54 +560,54 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
     if "flexible" in systems and n_modes < 1:
         raise ValueError(f"n_modes = {n_modes}: the flexible system needs at least 1 mode")
     base = Parameters.hawkmoth() if base is None else base
-    if workers is None:
-        workers = min(2, os.cpu_count() or 1)
-    if not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers = {workers!r}: expected an integer >= 1")
     if out is not None:
         out = Path(out)
         if out.suffix.lower() not in FORMATS:
             raise ValueError(f"out = {str(out)!r}: unsupported extension {out.suffix!r}; "
                              f"expected one of {', '.join(FORMATS)}")
-    if progress is None:
-        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
-
     header = {"flapsim_sweep": _SIDECAR_VERSION,
               "axes": [[a.name, list(a.values)] for a in axes], "systems": list(systems),
               "n_modes": int(n_modes), "formulation": formulation, "base": base.to_dict()}
     sidecar = _Sidecar(_sidecar_path(out), header) if out is not None else None
     records = sidecar.load() if sidecar is not None else []
-    loaded = list(records)
     finished = {(tuple(r["index"]), r["system"]): r.get("orbit") for r in records}
-
     tasks = []
     for system, run in _runs(axes, systems):
-        done = {index: finished[index, system] for index, _ in run
-                if (index, system) in finished}
-        tasks.append(_Task(base.to_dict(), system, int(n_modes), formulation, tuple(run), done))
-    todo = [t for t in tasks if len(t.done) < len(t.points)]
-    total = sum(len(t.points) for t in tasks)
+        done = {i: finished[i, system] for i, _ in run if (i, system) in finished}
+        tasks.append(_Task(base.to_dict(), system, int(n_modes), formulation, tuple(run), done,
+                           index, sidecar is not None))
+    return _Plan(axes, systems, int(n_modes), formulation, base, out, sidecar, records, tasks)
 
+
+def _execute(plans, *, workers: int, progress: bool, desc: str) -> None:
+    """Solve every unfinished point of ``plans``: the runs of one system, whatever their
+    sweep, in lockstep jobs, in this process or over a pool of ``workers``."""
+    todo = [t for plan in plans for t in plan.tasks if len(t.done) < len(t.points)]
+    total = sum(len(t.points) for plan in plans for t in plan.tasks)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=total, initial=len(finished), unit="point", desc="flapsim sweep",
-                   file=sys.stderr)
+        bar = tqdm(total=total, initial=sum(len(p.records) for p in plans), unit="point",
+                   desc=desc, file=sys.stderr)
 
     def finish(record):
-        if sidecar is not None:
-            sidecar.write(record)
+        plan = plans[record.pop("sweep")]
+        if plan.sidecar is not None:
+            plan.sidecar.write(record)
         record.pop("orbit", None)
-        records.append(record)
+        plan.records.append(record)
         if bar is not None:
             bar.update(1)
 
+    opened = []
     try:
-        if sidecar is not None:
-            sidecar.open(loaded)
-        for record in records:
-            record.pop("orbit", None)  # only the sidecar keeps the orbits
+        for plan in plans:
+            if plan.sidecar is not None:
+                plan.sidecar.open(plan.records)
+                opened.append(plan.sidecar)
+            for record in plan.records:
+                record.pop("orbit", None)  # only the checkpoint file keeps the orbits
         jobs = _jobs(todo, workers)
         if workers > 1 and len(jobs) > 1:
             for job in {(j[0].system, j[0].n_modes, j[0].formulation): j for j in jobs}.values():
@@ -580,8 +616,7 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
             # in scripts), spawn on macOS and Windows
             with concurrent.futures.ProcessPoolExecutor(
                     max_workers=min(workers, len(jobs))) as pool:
-                futures = [pool.submit(_run_worker, (job, sidecar is not None))
-                           for job in jobs]
+                futures = [pool.submit(_run_worker, job) for job in jobs]
                 try:
                     for future in concurrent.futures.as_completed(futures):
                         for record in future.result():
@@ -592,14 +627,23 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
                     raise
         else:
             for job in jobs:
-                _solve_runs(job, on_record=finish, keep_orbits=sidecar is not None)
+                _solve_runs(job, on_record=finish)
     finally:
         if bar is not None:
             bar.close()
-        if sidecar is not None:
+        for sidecar in opened:
             sidecar.close()
 
-    # -- assemble ------------------------------------------------------------------------------
+
+def _assemble(plan: _Plan):
+    """The plan's Dataset from its records; written to ``out`` (and the checkpoint file
+    removed) when there is one."""
+    import xarray as xr
+
+    from .metrics import DESCRIPTIONS, UNITS
+
+    axes, systems, n_modes, records = plan.axes, plan.systems, plan.n_modes, plan.records
+    names = [a.name for a in axes]
     n_natural = 1 + max(_system_modes(s, n_modes) for s in systems)
     shape = tuple(len(a.values) for a in axes) + (len(systems),)
     fields = [f for f in _metric_fields() if f not in names]
@@ -637,38 +681,41 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
                                         f"{n_modes} wing mode(s)"})
     ds = xr.Dataset(variables, coords=coords, attrs={
         "title": "flapsim steady-state parameter sweep (SI units)",
-        "formulation": formulation, "n_modes": int(n_modes),
-        "systems": ",".join(systems), "base_parameters": json.dumps(base.to_dict())})
+        "formulation": plan.formulation, "n_modes": int(n_modes),
+        "systems": ",".join(systems), "base_parameters": json.dumps(plan.base.to_dict())})
 
+    out = plan.out
     if out is not None:
         out.parent.mkdir(parents=True, exist_ok=True)
         if out.suffix.lower() == ".nc":
             ds.to_netcdf(out)
         else:
             _write_csv(out, axes, systems, records, n_natural)
-        sidecar.remove()
+        plan.sidecar.remove()
     return ds
 
 
 def sweeps(definitions, *, workers: int | None = None, progress: bool | None = None):
-    """Several sweeps at once, such as a paper's parameter studies, over ``workers``
-    processes.
+    """Several sweeps solved together, such as a paper's parameter studies.
 
-    Each sweep runs in one process, its runs in lockstep batches (as :func:`sweep` with
-    ``workers=1``); whole sweeps go to the workers.  For a handful of sweeps of a few
-    continuation runs each this uses the cores better than splitting every sweep's runs
-    (smaller batches, and a pool per sweep).
+    The continuation runs of every sweep are pooled by system: the runs of one system, from
+    whichever sweep, are solved in lockstep (one batched Newton per frequency step), and
+    the lockstep jobs are spread over ``workers`` processes.  Bigger batches cost less per
+    orbit, so four studies of three runs each go faster together than one by one.  Each
+    sweep keeps its own checkpoint file and output, exactly as :func:`sweep` writes them,
+    and gives the same numbers.
 
     Parameters
     ----------
     definitions : sequence of dict
-        The keyword arguments of each :func:`sweep` (``axes`` and any of ``base``,
-        ``systems``, ``n_modes``, ``formulation``, ``out``); ``workers`` and ``progress``
-        are set here.
+        The keyword arguments of each :func:`sweep`: ``axes`` and any of ``base``,
+        ``systems``, ``n_modes``, ``formulation`` and ``out`` (``workers`` and
+        ``progress`` are set here for all).
     workers : int, optional
-        Processes (default ``min(2, os.cpu_count())``; 1: one after the other, here).
+        Processes (default ``min(2, os.cpu_count())``; 1 solves in this process).
     progress : bool, optional
-        A progress bar over the sweeps on stderr (default: when stderr is a terminal).
+        One progress bar over all the points, on stderr (default: when stderr is a
+        terminal).
 
     Returns
     -------
@@ -678,50 +725,25 @@ def sweeps(definitions, *, workers: int | None = None, progress: bool | None = N
     Raises
     ------
     ValueError
-        As :func:`sweep` does, for the first invalid definition.
+        As :func:`sweep` does, naming the definition, before anything is solved.
     """
-    definitions = [dict(d, workers=1, progress=False) for d in definitions]
-    for d in definitions:
+    workers, progress = _resources(workers, progress)
+    plans = []
+    for i, definition in enumerate(definitions):
+        d = dict(definition)
+        d.pop("workers", None)
+        d.pop("progress", None)
         if "axes" not in d:
-            raise ValueError(f"sweep definition {d!r} has no 'axes'")
-    if workers is None:
-        workers = min(2, os.cpu_count() or 1)
-    if not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers = {workers!r}: expected an integer >= 1")
-    if progress is None:
-        progress = bool(getattr(sys.stderr, "isatty", lambda: False)())
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(definitions), unit="sweep", desc="flapsim sweeps", file=sys.stderr)
-    results = [None] * len(definitions)
-    try:
-        if workers == 1 or len(definitions) == 1:
-            for i, d in enumerate(definitions):
-                results[i] = sweep(**d)
-                if bar is not None:
-                    bar.update(1)
-        else:
-            for d in definitions:  # build and compile in the parent: forked workers inherit it
-                for system in d.get("systems", SYSTEMS):
-                    _warm_up(_Task({}, system, d.get("n_modes", 1),
-                                   d.get("formulation", "paper"), (), {}))
-            with concurrent.futures.ProcessPoolExecutor(
-                    max_workers=min(workers, len(definitions))) as pool:
-                futures = {pool.submit(_sweep_worker, d): i for i, d in enumerate(definitions)}
-                for future in concurrent.futures.as_completed(futures):
-                    results[futures[future]] = future.result()
-                    if bar is not None:
-                        bar.update(1)
-    finally:
-        if bar is not None:
-            bar.close()
-    return results
-
-
-def _sweep_worker(definition):
-    return sweep(**definition)
+            raise ValueError(f"sweep definition {i} has no 'axes': {definition!r}")
+        try:
+            plans.append(_plan(**d, index=i))
+        except TypeError as error:  # an unknown keyword
+            raise ValueError(f"sweep definition {i}: {error}") from None
+    outs = [p.out for p in plans if p.out is not None]
+    if len(set(outs)) != len(outs):
+        raise ValueError(f"sweep definitions share an output file: {[str(o) for o in outs]}")
+    _execute(plans, workers=workers, progress=progress, desc="flapsim sweeps")
+    return [_assemble(plan) for plan in plans]
 
 
 def _write_csv(path: Path, axes, systems, records, n_natural) -> None:

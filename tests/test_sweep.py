@@ -249,3 +249,38 @@ def test_failing_point_is_nan_and_the_sweep_goes_on(monkeypatch, reference):
         assert str(fine["failure"].values) == ""
         assert float(fine["energy_input"]) == pytest.approx(
             float(reference["energy_input"].sel(frequency=f, system="flexible")), rel=1e-9)
+
+
+# -- several sweeps together -----------------------------------------------------------------
+
+
+def test_sweeps_together_equal_sweeps_one_by_one(tmp_path):
+    """Pooling the runs of several sweeps in lockstep changes no number (beyond rounding), and
+    each sweep still writes its own file."""
+    from flapsim.sweep import sweeps
+
+    definitions = [
+        dict(axes=[Axis("force_amplitude", (1.0, 2.0)), axis()], systems=("rigid", "flexible")),
+        dict(axes=[Axis("thorax_stiffness", (2280.0,)), axis()], systems=("flexible",),
+             out=tmp_path / "k.nc"),
+    ]
+    together = sweeps(definitions, workers=1, progress=False)
+    for definition, ds in zip(definitions, together):
+        alone = sweep(**definition, workers=1, progress=False)
+        for name in ("energy_input", "thorax_amplitude", "peak_aero_force"):
+            np.testing.assert_allclose(ds[name].values, alone[name].values, rtol=1e-10)
+        assert ds["energy_input"].dims == alone["energy_input"].dims
+    assert (tmp_path / "k.nc").exists()
+    assert not (tmp_path / "k.nc.partial.jsonl").exists()
+
+
+def test_sweeps_reject_bad_definitions(tmp_path):
+    from flapsim.sweep import sweeps
+
+    with pytest.raises(ValueError, match="definition 1 has no 'axes'"):
+        sweeps([dict(axes=[axis()]), dict(systems=("rigid",))])
+    with pytest.raises(ValueError, match="definition 0: .*unexpected keyword"):
+        sweeps([dict(axes=[axis()], colour="red")])
+    with pytest.raises(ValueError, match="share an output file"):
+        sweeps([dict(axes=[axis()], out=tmp_path / "a.nc"),
+                dict(axes=[axis()], out=tmp_path / "a.nc")])
