@@ -100,24 +100,78 @@ long long flapsim_solve(long long count, long long n, long long nrhs, double* a,
 
 /* Condense count collocation intervals (see flapsim.compiled.condense).  jac: per interval
    the residual's Jacobian in the interval's states, column-major (rows x cols, rows = cols =
-   nc + nz); known: per interval nk residual-sized columns (rows each). */
+   nc + nz); known: per interval nk residual-sized columns (rows each).
+
+   The collocation unknowns of the first-order form q' = v split into positions Q and
+   velocities V.  A position equation at point j involves only the positions of the same
+   state (through the derivative matrix) and the velocity of the same state at point j, so
+   it gives that velocity: V = (rhs - P_q Q) / P_v.  Eliminating V leaves a system half the
+   size in Q (a quarter of the work of the full solve). */
 long long flapsim_condense(long long count, long long nz, long long nc, long long nk,
                            const double* jac, const double* known, double* g, double* G,
                            double* transfer, double* offset) {
-  long long s, r, c, i, j, singular = 0;
-  long long rows = nc + nz, nrhs = nk + nz;
-  double A[nc * nc + 1], X[nc * nrhs + 1];
+  long long s, r, c, i, j, a, b, singular = 0;
+  long long rows = nc + nz, nrhs = nk + nz, nq = nz / 2, d = nc / nz, nQ = nc / 2;
+  double R[nc * nrhs + 1], X[nc * nrhs + 1], S[nQ * nQ + 1], Y[nQ * nrhs + 1];
+  double inv_pv[nQ + 1], pq[nQ * d + 1], W[nQ * nQ + 1];
   for (s = 0; s < count; ++s) {
-    const double* J = jac + s * rows * rows;  /* J(r, c) = J[c * rows + r] */
+    const double* J = jac + s * rows * rows;  /* J(row, col) = J[col * rows + row] */
     const double* K = known + s * nk * rows;
     double *gs = g + s * nc * nk, *Gs = G + s * nc * nz;
     double *Ts = transfer + s * nz * nz, *Os = offset + s * nz * nk;
+    /* right-hand sides, collocation rows: [known | A0] */
     for (r = 0; r < nc; ++r) {
-      for (c = 0; c < nc; ++c) A[r * nc + c] = J[(nz + c) * rows + r];
-      for (j = 0; j < nk; ++j) X[r * nrhs + j] = K[j * rows + r];
-      for (c = 0; c < nz; ++c) X[r * nrhs + nk + c] = J[c * rows + r];
+      for (j = 0; j < nk; ++j) R[r * nrhs + j] = K[j * rows + r];
+      for (c = 0; c < nz; ++c) R[r * nrhs + nk + c] = J[c * rows + r];
     }
-    singular += solve_one(nc, nrhs, A, X);
+    /* unknown Q(p, q) sits in column nz + p*nz + q of the interval, V(p, q) in
+       nz + p*nz + nq + q; point p's equations are rows p*nz + (0..nq-1) (positions) and
+       p*nz + nq + (0..nq-1) (velocities).  Index e = p*nq + q runs over (point, state). */
+    for (i = 0; i < d; ++i)
+      for (c = 0; c < nq; ++c) {
+        long long e = i * nq + c, prow = i * nz + c;
+        inv_pv[e] = 1.0 / J[(nz + i * nz + nq + c) * rows + prow];
+        for (b = 0; b < d; ++b) pq[e * d + b] = J[(nz + b * nz + c) * rows + prow];
+      }
+    for (a = 0; a < nQ; ++a) {  /* velocity equation a = (point, state) */
+      long long row = (a / nq) * nz + nq + a % nq;
+      for (i = 0; i < d; ++i)
+        for (c = 0; c < nq; ++c)
+          W[a * nQ + i * nq + c] = J[(nz + i * nz + nq + c) * rows + row] * inv_pv[i * nq + c];
+      /* Schur complement S = V_Q - (V_V / P_V) P_Q, and its right-hand sides */
+      for (b = 0; b < nQ; ++b) {
+        long long pb = b / nq, qb = b % nq;
+        double v = J[(nz + pb * nz + qb) * rows + row];
+        for (i = 0; i < d; ++i) v -= W[a * nQ + i * nq + qb] * pq[(i * nq + qb) * d + pb];
+        S[a * nQ + b] = v;
+      }
+      for (j = 0; j < nrhs; ++j) Y[a * nrhs + j] = R[row * nrhs + j];
+      for (i = 0; i < d; ++i)
+        for (c = 0; c < nq; ++c) {
+          double w = W[a * nQ + i * nq + c];
+          const double* Rp = R + (i * nz + c) * nrhs;
+          for (j = 0; j < nrhs; ++j) Y[a * nrhs + j] -= w * Rp[j];
+        }
+    }
+    singular += solve_one(nQ, nrhs, S, Y);
+    /* back: Q from Y, V from the position equations */
+    for (a = 0; a < nQ; ++a) {
+      long long pa = a / nq, qa = a % nq;
+      for (j = 0; j < nrhs; ++j) X[(pa * nz + qa) * nrhs + j] = Y[a * nrhs + j];
+    }
+    for (i = 0; i < d; ++i)
+      for (c = 0; c < nq; ++c) {
+        long long e = i * nq + c;
+        double* Xv = X + (i * nz + nq + c) * nrhs;
+        const double* Rp = R + (i * nz + c) * nrhs;
+        for (j = 0; j < nrhs; ++j) Xv[j] = Rp[j];
+        for (b = 0; b < d; ++b) {
+          double w = pq[e * d + b];
+          const double* Xq = X + (b * nz + c) * nrhs;
+          for (j = 0; j < nrhs; ++j) Xv[j] -= w * Xq[j];
+        }
+        for (j = 0; j < nrhs; ++j) Xv[j] *= inv_pv[e];
+      }
     for (r = 0; r < nc; ++r) {
       for (j = 0; j < nk; ++j) gs[r * nk + j] = -X[r * nrhs + j];
       for (c = 0; c < nz; ++c) Gs[r * nz + c] = -X[r * nrhs + nk + c];
@@ -206,9 +260,11 @@ def condense(jacobian: np.ndarray, known: np.ndarray, n_states: int, *,
         Columns moved to the right-hand side: the residual itself, and optionally its
         derivative in an extra unknown (the forcing shift).
     n_states : int
-        States per point.
+        States per point: positions, then velocities, in the first-order form q̇ = v that
+        :attr:`flapsim.model.Model.ode` has (the compiled kernel relies on it to eliminate
+        the velocities first).
     compiled : bool
-        Use the compiled kernel (default) or NumPy.
+        Use the compiled kernel (default) or NumPy (a plain dense solve).
 
     Returns
     -------
