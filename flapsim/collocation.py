@@ -259,7 +259,7 @@ class PeriodicCollocation:
         by the phase condition when the phase is free; the chain's product is the discrete
         monodromy matrix, returned for stability).  An orbit stops iterating once it has
         converged; one that has not after ``max_iter`` iterations, or whose iterate stops
-        being finite, is reported unconverged.
+        being finite, is reported unconverged, with its best iterate and that residual.
         """
         k, d1, nz = self.shape
         w = np.array(start, dtype=float).reshape(-1, k, d1, nz)
@@ -279,6 +279,7 @@ class PeriodicCollocation:
         converged = np.zeros(b, dtype=bool)
         monodromy = np.full((b, nz, nz), np.nan)
         chain = np.full((b, nz, nz), np.nan)  # the monodromy matrix of each last step
+        best, best_w, best_shift = np.full(b, np.inf), w.copy(), shift.copy()
         velocity = self.model.n_coordinates  # the thorax velocity's index in the state
         pinned = np.zeros(b, dtype=int) if phase_interval is None else \
             np.asarray(phase_interval, dtype=int).reshape(b) % k
@@ -297,6 +298,10 @@ class PeriodicCollocation:
                     phase = w[active, pinned[active], 0, velocity]
                     norm = np.maximum(norm, np.abs(phase))
                 residual[active] = norm
+                better = norm < best[active]  # an unconverged orbit returns its best iterate
+                best[active[better]] = norm[better]
+                best_w[active[better]] = w[active[better]]
+                best_shift[active[better]] = shift[active[better]]
                 done = norm <= abstol
                 converged[active[done]] = True
                 monodromy[active[done]] = chain[active[done]]
@@ -315,6 +320,9 @@ class PeriodicCollocation:
                     step, _, chain[active] = self._newton_step(values, jacobian)
                 w[active] += step
                 iterations[active] += 1
+        failed = ~converged
+        w[failed], residual[failed], shift[failed] = best_w[failed], best[failed], \
+            best_shift[failed]
         return NewtonResult(w, converged, residual, iterations, monodromy, shift)
 
     def _evaluate(self, w, force, period, scale, p):

@@ -18,6 +18,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -234,6 +235,10 @@ def solve(a: np.ndarray, b: np.ndarray, *, compiled: bool = True) -> np.ndarray:
     whose per-matrix overhead dominates at this size (and whose threaded BLAS can slow
     a busy machine down).  Without a compiler, NumPy solves them.
     """
+    a, b = np.asarray(a), np.asarray(b)
+    if a.ndim < 2 or b.ndim < 2 or a.shape[-1] != a.shape[-2] or b.shape[-2] != a.shape[-1]:
+        raise ValueError(f"solve: a {a.shape} must be (..., n, n) and b {b.shape} "
+                         f"(..., n, nrhs)")
     shape = np.broadcast_shapes(a.shape[:-2], b.shape[:-2])
     a = np.array(np.broadcast_to(a, shape + a.shape[-2:]), dtype=float, order="C")
     x = np.array(np.broadcast_to(b, shape + b.shape[-2:]), dtype=float, order="C")
@@ -278,10 +283,17 @@ def condense(jacobian: np.ndarray, known: np.ndarray, n_states: int, *,
         ``δz0' = transfer δz0 + offset[..., 0] (+ offset[..., 1] δshift)``.
         Units: those of the scaled residual (dimensionless).
     """
+    jacobian, known = np.asarray(jacobian), np.asarray(known)
     lead = jacobian.shape[:-2]
     rows = jacobian.shape[-1]
     n_colloc = rows - n_states
-    n_known = known.shape[-2]
+    n_known = known.shape[-2] if known.ndim >= 2 else 0
+    if (jacobian.ndim < 2 or jacobian.shape[-2] != rows or known.shape[:-2] != lead
+            or known.shape[-1] != rows or n_known < 1 or n_states < 2 or n_states % 2
+            or n_colloc < n_states or n_colloc % n_states):
+        raise ValueError(f"condense: jacobian {jacobian.shape} must be (..., cols, rows) "
+                         f"with rows = cols = a multiple of n_states = {n_states} (even), and "
+                         f"known {known.shape} (..., n_known, rows) with the same leading shape")
     library = _linear_library() if compiled else False
     if library is False:
         j = np.swapaxes(jacobian, -1, -2)
@@ -343,7 +355,9 @@ def _compile(source: str, name: str, optimisation: str = "-O1") -> ctypes.CDLL |
     compiler = _compiler()
     if compiler is None:
         return None
-    digest = hashlib.sha256((optimisation + source).encode()).hexdigest()[:20]
+    # the library depends on the source, the flags, the compiler and the machine
+    key = "\0".join([optimisation, compiler, platform.machine(), sys.platform, source])
+    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
     directory = cache_directory() / "compiled"
     library = directory / f"{name}_{digest}{'.dll' if sys.platform == 'win32' else '.so'}"
     if not library.exists():
@@ -451,7 +465,11 @@ class Batched:
 
     def _interpreted(self, arrays, outputs, n):
         mapped = self.function.map(n)
-        values = mapped(*[a.T for a in arrays])
+        stacked = []
+        for i, a in enumerate(arrays):  # row k is input k column-major: stack them side by side
+            rows, cols = self.function.size_in(i)
+            stacked.append(a.reshape(n, cols, rows).transpose(2, 0, 1).reshape(rows, n * cols))
+        values = mapped(*stacked)
         values = values if isinstance(values, (list, tuple)) else [values]
         for i, (out, value) in enumerate(zip(outputs, values)):
             rows, cols = self.function.size_out(i)

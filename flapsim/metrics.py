@@ -282,7 +282,9 @@ def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np
     nodes = (GAUSS_NODES + 1) / 2
     dt = batch.period / k
     gauss = batch.on_intervals(nodes)
-    out = {key: gauss[key].reshape(b, k, -1) @ GAUSS_WEIGHTS @ np.ones(k) * dt / 2
+    # summed per orbit, not by a matrix product across orbits: BLAS rounds a row by its
+    # place in the batch, and a resumed sweep must give an uninterrupted one's numbers
+    out = {key: (gauss[key].reshape(b, k, -1) @ GAUSS_WEIGHTS).sum(axis=1) * dt / 2
            for key in keys_plain}
     start = batch.offset[:, None] + np.arange(k)[None, :] / k  # (B, K) interval starts
     for key in keys_abs:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .collocation import Mesh, PeriodicCollocation
+from .collocation import NEWTON_ABSTOL, Mesh, PeriodicCollocation
 from .forcing import SineForce
 from .model import Model
 from .parameters import Parameters
@@ -229,7 +229,7 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
                              _last_residual(model, params, mesh, start) if orbit is None
                              else orbit.residual))
     if orbit is None:
-        residual = min(r for _, r in attempts)
+        residual = min((r for _, r in attempts if not math.isnan(r)), default=math.nan)
         tried = "; ".join(f"{name}: residual {r:.3g}" for name, r in attempts)
         raise SteadyStateError(
             f"no periodic orbit found for {model.formulation!r} with {model.n_modes} mode(s) at "
@@ -277,10 +277,11 @@ def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = 
                              tolerance, phase=phase)
         for i, orbit in zip(chosen, found):
             orbits[i] = orbit
+    settled = set()  # a failed re-solve keeps the converged, if less well aligned, orbit
     for _ in range(3 if align else 0):
         redo = []
         for i, orbit in enumerate(orbits):
-            if orbit is None:
+            if orbit is None or i in settled:
                 continue
             aligned = orbit.mesh.aligned(velocity_reversal(orbit))
             if _mesh_distance(aligned, orbit.mesh) >= ALIGNMENT:
@@ -290,7 +291,10 @@ def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = 
         again = _newton_many(model, [params_list[i] for i, _, _ in redo],
                              [m for _, m, _ in redo], [z for _, _, z in redo], tolerance)
         for (i, _, _), orbit in zip(redo, again):
-            orbits[i] = orbit
+            if orbit is None:
+                settled.add(i)
+            else:
+                orbits[i] = orbit
     return orbits
 
 
@@ -310,18 +314,19 @@ def _newton_many(model, params_list, meshes, starts, tolerance, amplitude_factor
     period = np.array([1 / p.frequency for p in params_list])
     vectors = np.stack([model.parameter_vector(p) for p in params_list])
     start = np.stack(starts) / scale[:, None, None, :]
+    abstol = min(NEWTON_ABSTOL, tolerance)  # a stricter tolerance needs Newton to go on
     if phase:
         pinned = [_reversal_interval(z[:, 0, model.n_coordinates]) for z in starts]
         result = problem.solve(start, amplitude, period, scale, vectors, phase_times=times,
-                               phase_interval=pinned)
+                               phase_interval=pinned, abstol=abstol)
     else:
         force = amplitude[:, None, None] * np.sin(2 * np.pi * times)
-        result = problem.solve(start, force, period, scale, vectors)
+        result = problem.solve(start, force, period, scale, vectors, abstol=abstol)
     if residuals is not None:
         residuals.extend(float(r) for r in result.residual)
     orbits = []
     for i, (params, mesh) in enumerate(zip(params_list, meshes)):
-        if not result.residual[i] <= tolerance:
+        if not (np.isfinite(result.residual[i]) and result.residual[i] <= tolerance):
             orbits.append(None)
             continue
         points = result.w[i] * scale[i]

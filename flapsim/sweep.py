@@ -291,11 +291,11 @@ def _solve_runs(tasks, on_record=None) -> list[dict]:
         solved = [(record, orbit) for record, orbit in unfinished if orbit is not None]
         for (record, _), metrics in zip(solved, metrics_of([o for _, o in solved])):
             record["metrics"] = _metrics_dict(metrics)
-        for record, _ in unfinished:
+        while unfinished:  # popped first: an interruption in here must not replay one
+            record, _ = unfinished.pop(0)
             records.append(record)
             if on_record is not None:
                 on_record(record)
-        unfinished.clear()
 
     try:
         for j in range(max(len(t.points) for t in tasks)):
@@ -487,8 +487,8 @@ def sweep(axes, *, base: Parameters | None = None, systems=SYSTEMS, n_modes: int
         non-frequency axis values and system).  Runs of one system are solved in lockstep,
         the j-th points of all of them in one batched Newton and one batched metrics
         evaluation.  Default ``min(2, os.cpu_count())``; ``1`` solves in this process and
-        checkpoints after every point; more hand the workers jobs of up to
-        :data:`LOCKSTEP` runs and checkpoint after every job.
+        checkpoints every :data:`METRICS_BATCH` points and on an interruption; more hand
+        the workers jobs of up to :data:`LOCKSTEP` runs and checkpoint after every job.
 
     Returns
     -------
@@ -737,7 +737,7 @@ def sweeps(definitions, *, workers: int | None = None, progress: bool | None = N
             raise ValueError(f"sweep definition {i} has no 'axes': {definition!r}")
         try:
             plans.append(_plan(**d, index=i))
-        except TypeError as error:  # an unknown keyword
+        except (TypeError, ValueError) as error:  # TypeError: an unknown keyword
             raise ValueError(f"sweep definition {i}: {error}") from None
     outs = [p.out for p in plans if p.out is not None]
     if len(set(outs)) != len(outs):

@@ -145,6 +145,5 @@ def test_sweep_killed_midway_resumes_to_the_same_result(tmp_path):
         if name == "failure":
             assert (resumed[name].values == reference[name].values).all()
         else:
-            atol = 1e-15 if name == "energy_balance_residual" else 0.0  # see test_sweep
-            np.testing.assert_allclose(resumed[name].values, reference[name].values,
-                                       rtol=1e-12, atol=atol, err_msg=name)
+            np.testing.assert_array_equal(resumed[name].values, reference[name].values,
+                                          err_msg=name)

@@ -42,6 +42,31 @@ def test_batched_compiles_with_a_compiler_and_falls_back_without(monkeypatch, tm
     assert not Batched(_function()).compiled
 
 
+def test_batched_interpreted_takes_matrix_inputs():
+    """The fallback stacks matrix-shaped inputs as CasADi's map wants them."""
+    m = ca.SX.sym("m", 2, 3)
+    f = ca.Function("f", [m], [m.T @ m])
+    rng = np.random.default_rng(2)
+    values = rng.normal(size=(5, 6))  # each row a 2x3 matrix, column-major
+    for compile in (True, False):
+        (out,) = Batched(f, compile=compile)(values)
+        for i in range(5):
+            expected = np.array(f(values[i].reshape(3, 2).T))
+            np.testing.assert_allclose(out[i], expected.ravel(order="F"), rtol=1e-14)
+
+
+def test_linear_kernels_refuse_inconsistent_shapes():
+    from flapsim.compiled import solve
+
+    with pytest.raises(ValueError, match="must be"):
+        solve(np.zeros((4, 3, 3)), np.zeros((4, 2, 1)))
+    with pytest.raises(ValueError, match="must be"):
+        solve(np.zeros((4, 3, 2)), np.zeros((4, 3, 1)))
+    with pytest.raises(ValueError, match="condense"):
+        condense(np.zeros((2, 12, 12)), np.zeros((3, 1, 12)), 4)
+    np.testing.assert_allclose(solve(2 * np.eye(3), np.ones((3, 1))), 0.5 * np.ones((3, 1)))
+
+
 def test_batched_rejects_inconsistent_inputs():
     batched = Batched(_function())
     with pytest.raises(ValueError, match="3 entries per column"):

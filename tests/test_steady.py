@@ -115,3 +115,18 @@ def test_non_convergence_raises_with_residual(hawkmoth):
         steady_state(model, hawkmoth, tolerance=1e-30, fallback=False, align=False)
     assert info.value.residual > 1e-30
     assert "residual" in str(info.value)
+
+
+def test_a_tolerance_below_newtons_default_is_met():
+    """Asking for 1e-12 makes Newton go on to it, instead of failing at its 1e-11 default."""
+    orbit = steady_state(flapsim.model(1), flapsim.hawkmoth(), tolerance=1e-12,
+                         fallback=False)
+    assert orbit.residual <= 1e-12
+
+
+def test_a_converged_orbit_survives_a_failed_realignment():
+    """4 modes at 60 Hz: Newton converges, but the re-solve on the re-aligned mesh does not;
+    the converged orbit is returned rather than an error (its residual is within tolerance)."""
+    orbit = steady_state(flapsim.model(4), flapsim.hawkmoth().replace(frequency=60.0),
+                         fallback=False)
+    assert orbit.residual <= 1e-9

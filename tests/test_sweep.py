@@ -223,12 +223,8 @@ def test_resume_after_interruption(tmp_path, monkeypatch, reference):
         if name == "failure":
             assert list(ds[name].values.ravel()) == ["", "", ""]
         else:
-            # warm from the stored orbit: the same path as an uninterrupted sweep.  The energy
-            # balance residual (~1e-9) is a difference of integrals: it can move by their
-            # rounding, 1e-16 of E_in, when the metrics are evaluated in another batch
-            atol = 1e-15 if name == "energy_balance_residual" else 0.0
-            np.testing.assert_allclose(ds[name].values, reference[name].values, rtol=1e-12,
-                                       atol=atol)
+            # warm from the stored orbit: the same path as an uninterrupted sweep, to the bit
+            np.testing.assert_array_equal(ds[name].values, reference[name].values)
 
 
 # -- failures ----------------------------------------------------------------------------------
@@ -281,6 +277,37 @@ def test_sweeps_reject_bad_definitions(tmp_path):
         sweeps([dict(axes=[axis()]), dict(systems=("rigid",))])
     with pytest.raises(ValueError, match="definition 0: .*unexpected keyword"):
         sweeps([dict(axes=[axis()], colour="red")])
+    with pytest.raises(ValueError, match="definition 1: systems"):
+        sweeps([dict(axes=[axis()]), dict(axes=[axis()], systems=("stiff",))])
     with pytest.raises(ValueError, match="share an output file"):
         sweeps([dict(axes=[axis()], out=tmp_path / "a.nc"),
                 dict(axes=[axis()], out=tmp_path / "a.nc")])
+
+
+def test_interrupted_while_checkpointing_stops_cleanly(tmp_path, monkeypatch):
+    """Ctrl-C while a batch of records is being saved raises KeyboardInterrupt (not another
+    error), and what was saved resumes to the uninterrupted result."""
+    from flapsim import sweep as sweep_module
+
+    grid = [Axis("frequency", tuple(np.linspace(20, 30, 70)))]
+    reference = sweep(grid, systems=("rigid",), workers=1, progress=False)
+    original, calls = sweep_module._Sidecar.write, []
+
+    def write(self, record):
+        calls.append(record["index"])
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        original(self, record)
+
+    monkeypatch.setattr(sweep_module._Sidecar, "write", write)
+    out = tmp_path / "r.nc"
+    with pytest.raises(KeyboardInterrupt):
+        sweep(grid, systems=("rigid",), out=out, workers=1, progress=False)
+    monkeypatch.setattr(sweep_module._Sidecar, "write", original)
+    saved = [json.loads(line)["index"] for line in
+             (tmp_path / "r.nc.partial.jsonl").read_text().splitlines()[1:]]
+    # the batch of 64 is saved on the way out, but for the record interrupted mid-write
+    # (it is solved again on resume); nothing is saved twice
+    assert len(saved) == 63 and calls[2] not in saved and len(set(map(tuple, saved))) == 63
+    ds = sweep(grid, systems=("rigid",), out=out, workers=1, progress=False)
+    np.testing.assert_array_equal(ds["energy_input"].values, reference["energy_input"].values)
