@@ -349,34 +349,42 @@ def _compiler() -> str | None:
     return None
 
 
+def _library_path(source: str, name: str, optimisation: str, compiler: str) -> Path:
+    # the library depends on the source, the flags, the compiler and the machine
+    key = "\0".join([optimisation, compiler, platform.machine(), sys.platform, source])
+    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
+    suffix = ".dll" if sys.platform == "win32" else ".so"
+    return cache_directory() / "compiled" / f"{name}_{digest}{suffix}"
+
+
 def _compile(source: str, name: str, optimisation: str = "-O1") -> ctypes.CDLL | None:
     """Load the shared library of ``source`` from the cache, compiling it first if needed;
     None if there is no compiler or compilation fails."""
     compiler = _compiler()
     if compiler is None:
         return None
-    # the library depends on the source, the flags, the compiler and the machine
-    key = "\0".join([optimisation, compiler, platform.machine(), sys.platform, source])
-    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
-    directory = cache_directory() / "compiled"
-    library = directory / f"{name}_{digest}{'.dll' if sys.platform == 'win32' else '.so'}"
-    if not library.exists():
+    library = _library_path(source, name, optimisation, compiler)
+    directory = library.parent
+    for attempt in range(2):
+        if not library.exists():
+            try:
+                directory.mkdir(parents=True, exist_ok=True)
+                with tempfile.TemporaryDirectory(dir=directory) as work:
+                    c_file = Path(work) / f"{name}.c"
+                    c_file.write_text(source, encoding="utf-8")
+                    built = Path(work) / library.name
+                    subprocess.run([compiler, *optimisation.split(), "-shared", "-fPIC", "-o",
+                                    str(built), str(c_file), "-lm"], check=True,
+                                   capture_output=True, timeout=300)
+                    os.replace(built, library)  # atomic: concurrent processes may race here
+            except (OSError, subprocess.SubprocessError):
+                return None
         try:
-            directory.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=directory) as work:
-                c_file = Path(work) / f"{name}.c"
-                c_file.write_text(source, encoding="utf-8")
-                built = Path(work) / library.name
-                subprocess.run([compiler, *optimisation.split(), "-shared", "-fPIC", "-o", str(built),
-                                str(c_file), "-lm"], check=True, capture_output=True,
-                               timeout=300)
-                os.replace(built, library)  # atomic: concurrent processes may race here
-        except (OSError, subprocess.SubprocessError):
-            return None
-    try:
-        return ctypes.CDLL(str(library))
-    except OSError:
-        return None
+            return ctypes.CDLL(str(library))
+        except OSError:  # a damaged cache entry: build it once more
+            if attempt == 0:
+                library.unlink(missing_ok=True)
+    return None
 
 
 class Batched:

@@ -129,3 +129,15 @@ def test_free_phase_newton_lands_a_mesh_point_on_the_reversal(n_modes):
     gap = (steady._velocity_reversal(orbit) - orbit.mesh.offset) * orbit.mesh.intervals % 1
     assert min(gap, 1 - gap) < 1e-8  # in intervals
     assert orbit.metrics().energy_input == pytest.approx(cold.metrics().energy_input, rel=1e-9)
+
+
+def test_a_damaged_cache_entry_is_rebuilt(monkeypatch, tmp_path):
+    from flapsim import compiled
+
+    monkeypatch.setenv("FLAPSIM_CACHE_DIR", str(tmp_path))
+    source = "int flapsim_answer(void) { return 42; }\n"
+    path = compiled._library_path(source, "answer", "-O1", compiled._compiler())
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"not a shared library")  # as a killed or full-disk write might leave
+    library = compiled._compile(source, "answer")
+    assert library is not None and library.flapsim_answer() == 42
