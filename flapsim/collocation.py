@@ -96,6 +96,27 @@ class Mesh:
         start = self.offset + np.arange(self.intervals)[:, None] / self.intervals
         return start + self.points[None, :] / self.intervals
 
+    def locate(self, tau):
+        """Where normalised times fall on the mesh: their interval and basis weights.
+
+        Parameters
+        ----------
+        tau : float or array_like
+            Normalised time since the first mesh point (fraction of the period; periodic).
+
+        Returns
+        -------
+        index : ndarray of int, shape of ``tau``
+            The interval of each time.
+        basis : ndarray, shape of ``tau`` + (degree + 1,)
+            Weights of the interval's points: the state is ``basis @ points[index]``.
+        """
+        tau = np.asarray(tau, dtype=float)
+        local = np.mod(tau, 1.0) * self.intervals
+        index = np.minimum(local.astype(int), self.intervals - 1)
+        basis = self.basis((local - index).ravel()).reshape(*tau.shape, -1)
+        return index, basis
+
     def basis(self, s) -> np.ndarray:
         """Lagrange basis on :attr:`points` evaluated at ``s``, shape (len(s), degree + 1).
 

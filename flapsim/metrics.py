@@ -200,10 +200,7 @@ class _Batch:
 
     def states(self, which, tau):
         """States of orbits ``which`` (int array) at normalised times ``tau`` (same shape)."""
-        k = self.mesh.intervals
-        local = np.mod(tau - self.offset[which], 1.0) * k
-        index = np.minimum(local.astype(int), k - 1)
-        basis = self.mesh.basis((local - index).ravel()).reshape(*tau.shape, -1)
+        index, basis = self.mesh.locate(tau - self.offset[which])
         return np.einsum("...r,...rs->...s", basis, self.points[which, index])
 
     def evaluate(self, which, tau) -> dict[str, np.ndarray]:

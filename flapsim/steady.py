@@ -132,12 +132,8 @@ class Orbit:
         ndarray, shape (len(t), n_states)
             SI (m, m kg^½, m/s, m kg^½/s).
         """
-        tau = np.mod(np.atleast_1d(np.asarray(t, dtype=float)) / self.period
-                     - self.mesh.offset, 1.0)
-        k = self.mesh.intervals
-        index = np.minimum((tau * k).astype(int), k - 1)
-        local = tau * k - index
-        basis = self.mesh.basis(local)
+        index, basis = self.mesh.locate(np.atleast_1d(np.asarray(t, dtype=float))
+                                        / self.period - self.mesh.offset)
         return np.einsum("nr,nrs->ns", basis, self.points[index])
 
     @functools.cached_property
