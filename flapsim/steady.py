@@ -204,11 +204,12 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
         mesh, start = extrapolate([warm], params, mesh=mesh, align=align)
     else:
         start = np.zeros((mesh.intervals, mesh.degree + 1, model.n_states))
-    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align)
+    residuals = []
+    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align,
+                          residuals=residuals)
     if orbit is not None:
         return orbit
-    attempts = [("warm start" if warm is not None else "start from rest",
-                 _last_residual(model, params, mesh, start))]
+    attempts = [("warm start" if warm is not None else "start from rest", residuals[0])]
     if fallback:
         orbit, residual = _continuation(model, params, mesh, tolerance, align)
         attempts.append(("continuation in force_amplitude", residual))
@@ -219,11 +220,10 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
             attempts.append((f"CVODES transient failed ({str(error).splitlines()[0]})",
                              np.inf))
         else:
+            residuals = []
             (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance,
-                                  align=align)
-            attempts.append(("start from a CVODES transient",
-                             _last_residual(model, params, mesh, start) if orbit is None
-                             else orbit.residual))
+                                  align=align, residuals=residuals)
+            attempts.append(("start from a CVODES transient", residuals[0]))
     if orbit is None:
         residual = min((r for _, r in attempts if not math.isnan(r)), default=math.nan)
         tried = "; ".join(f"{name}: residual {r:.3g}" for name, r in attempts)
@@ -236,7 +236,7 @@ def steady_state(model: Model, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
 
 
 def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = TOLERANCE,
-               align: bool = True) -> list[Orbit | None]:
+               align: bool = True, residuals: list | None = None) -> list[Orbit | None]:
     """Periodic orbits by Newton from given starts, all at once, without fallbacks.
 
     Parameters
@@ -254,6 +254,9 @@ def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = 
     align : bool
         Re-solve each converged orbit on a mesh shifted onto its thorax velocity reversal
         until the mesh is within ``ALIGNMENT`` intervals of it (at most 3 times).
+    residuals : list, optional
+        If given, extended with each orbit's residual: that of the orbit returned, or the
+        smallest any attempt reached (scaled, dimensionless).
 
     Returns
     -------
@@ -265,14 +268,17 @@ def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = 
     # phase); from rest the phase is undefined, so align by re-solving afterwards
     free = [align and bool(np.any(np.asarray(z)[..., velocity] != 0)) for z in starts]
     orbits = [None] * len(params_list)
+    best = np.full(len(params_list), np.inf)
     for phase in (True, False):
         # the fixed-phase pass also retries those the free-phase pass did not converge
         chosen = [i for i, f in enumerate(free) if orbits[i] is None and (f or not phase)]
+        reached = []
         found = _newton_many(model, [params_list[i] for i in chosen],
                              [meshes[i] for i in chosen], [starts[i] for i in chosen],
-                             tolerance, phase=phase)
-        for i, orbit in zip(chosen, found):
+                             tolerance, phase=phase, residuals=reached)
+        for i, orbit, residual in zip(chosen, found, reached):
             orbits[i] = orbit
+            best[i] = np.fmin(best[i], residual)
     settled = set()  # a failed re-solve keeps the converged, if less well aligned, orbit
     for _ in range(3 if align else 0):
         redo = []
@@ -291,6 +297,9 @@ def solve_many(model: Model, params_list, meshes, starts, *, tolerance: float = 
                 settled.add(i)
             else:
                 orbits[i] = orbit
+    if residuals is not None:
+        residuals.extend(float(o.residual) if o is not None else float(r)
+                         for o, r in zip(orbits, best))
     return orbits
 
 
@@ -360,12 +369,6 @@ def _shifted(mesh: Mesh, points: np.ndarray, shift: float) -> tuple[Mesh, np.nda
     return dataclasses.replace(mesh, offset=float(offset)), np.roll(points, whole, axis=0)
 
 
-def _last_residual(model, params, mesh, start) -> float:
-    residuals = []
-    _newton_many(model, [params], [mesh], [start], 0.0, residuals=residuals)
-    return residuals[0]
-
-
 def extrapolate(history, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
                 align: bool = True) -> tuple[Mesh, np.ndarray]:
     """A Newton start for the orbit at ``params`` from orbits found before it.
@@ -390,8 +393,8 @@ def extrapolate(history, params: Parameters, *, mesh: Mesh = DEFAULT_MESH,
     start : ndarray, shape (intervals, degree + 1, n_states)
         States at the mesh points (SI).
     """
-    # Lagrange extrapolation in frequency through the last orbits (up to three, distinct
-    # frequencies): weights sum to one, so one orbit means "start from it"
+    # Lagrange extrapolation in frequency through the last orbits (distinct frequencies):
+    # the weights sum to one, so one orbit means "start from it"
     used = []
     for orbit in reversed(history):
         if len(used) == EXTRAPOLATION_ORDER + 1:
@@ -480,10 +483,10 @@ def _continuation(model, params, mesh, tolerance, align,
         if orbit is None:  # not even finite
             return None, residuals[0]
         start = orbit.points
-    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align)
-    if orbit is None:
-        return None, _last_residual(model, params, mesh, start)
-    return orbit, orbit.residual
+    residuals.clear()
+    (orbit,) = solve_many(model, [params], [mesh], [start], tolerance=tolerance, align=align,
+                          residuals=residuals)
+    return orbit, residuals[0]
 
 
 def _transient_start(model, params, mesh, periods=30):
