@@ -1,7 +1,7 @@
 """Floquet stability of periodic orbits: the multipliers, how they are computed, how precise.
 
 **Method** (:data:`METHOD`).  The collocation Newton condenses each mesh interval's
-linearised collocation equations onto its first point (:func:`flapsim.compiled.condense`):
+linearised collocation equations onto its first point (:func:`flapsim.linear.condense`):
 ``δz0[i+1] = T_i δz0[i]``.  The product ``M = T_k … T_1`` of these interval maps is the
 discrete monodromy matrix, the collocation approximation of the period map's Jacobian, and
 its eigenvalues are the Floquet multipliers: the method BifurcationKit calls ``FloquetQaD``
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .compiled import condense
+from .linear import condense
 from .forcing import sample_forces
 from .orbit import Orbit
 from .solve import state_scale, transcription

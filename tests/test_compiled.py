@@ -7,7 +7,8 @@ import pytest
 import flapsim
 from flapsim.collocation import Mesh, Transcription
 from flapsim.collocation import newton as newton_module
-from flapsim.compiled import Batched, condense
+from flapsim.compiled import Batched
+from flapsim.linear import bordered_step, condense
 from flapsim.orbit import velocity_reversal
 from flapsim.steady import state_scale
 
@@ -58,7 +59,7 @@ def test_batched_interpreted_takes_matrix_inputs():
 
 
 def test_linear_kernels_refuse_inconsistent_shapes():
-    from flapsim.compiled import solve
+    from flapsim.linear import solve
 
     with pytest.raises(ValueError, match="must be"):
         solve(np.zeros((4, 3, 3)), np.zeros((4, 2, 1)))
@@ -144,5 +145,57 @@ def test_a_damaged_cache_entry_is_rebuilt(monkeypatch, tmp_path):
     path = compiled._library_path(source, "answer", "-O1", compiled._compiler())
     path.parent.mkdir(parents=True)
     path.write_bytes(b"not a shared library")  # as a killed or full-disk write might leave
-    library = compiled._compile(source, "answer")
+    library = compiled.compile_library(source, "answer")
     assert library is not None and library.flapsim_answer() == 42
+
+
+@pytest.mark.parametrize("m, inner", [(0, False), (1, False), (2, True)])
+def test_bordered_step_kernel_equals_its_numpy_form_and_the_dense_solve(m, inner):
+    """The fused C kernel (condense, chain, bordered close, back-substitution) and the NumPy
+    prefix-scan form give the same step, λ step and monodromy matrix, and the step solves
+    the whole bordered linear system."""
+    model = flapsim.model(1)
+    params = flapsim.hawkmoth()
+    mesh = Mesh(intervals=6, degree=3)
+    problem = Transcription(model, mesh)
+    k, d1, nz = problem.shape
+    rng = np.random.default_rng(10 + m)
+    w = rng.normal(scale=0.3, size=(2,) + problem.shape)
+    force = params.force_amplitude * np.sin(2 * np.pi * mesh.times[:, 1:])
+    scale = state_scale(model, params)
+    p = model.parameter_vector(params)
+    values, jacobian, _, _ = problem.evaluate(w, np.stack([force] * 2),
+                                              np.stack([mesh.durations(1 / 25)] * 2),
+                                              np.stack([scale] * 2), np.stack([p] * 2))
+    rows = values.shape[-1]
+    columns = rng.normal(size=(2, k, m, rows))
+    extra = rng.normal(size=(2, m))
+    extra_first = rng.normal(size=(2, m, k, nz))
+    extra_inner = rng.normal(size=(2, m, k, rows - nz)) if inner else None
+    extra_lam = rng.normal(size=(2, m, m))
+    fused = bordered_step(values, jacobian, columns, extra, extra_first, extra_inner, extra_lam,
+                          nz)
+    plain = bordered_step(values, jacobian, columns, extra, extra_first, extra_inner, extra_lam,
+                          nz, compiled=False)
+    for a, b in zip(fused, plain):
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12)
+    # the dense bordered system of orbit 0: [J C; G_first+G_inner G_λ] (δw, δλ) = -(r, g)
+    step, d_lam, _ = fused
+    n = problem.n_unknowns
+    dense = np.zeros((n + m, n + m))
+    for i in range(k):  # interval i's rows
+        dense[i * rows:(i + 1) * rows, n:] = columns[0, i].T
+    symbol = ca.SX.sym("w", n)
+    residual = problem.residual(symbol, force.ravel(), 1 / 25, scale, p)
+    exact = np.array(ca.Function("j", [symbol], [ca.jacobian(residual, symbol)])(w[0].ravel()))
+    dense[:n, :n] = exact
+    for j in range(m):
+        row = np.zeros((k, d1, nz))
+        row[:, 0] = extra_first[0, j]
+        if inner:
+            row[:, 1:] = extra_inner[0, j].reshape(k, d1 - 1, nz)
+        dense[n + j, :n] = row.ravel()
+        dense[n + j, n:] = extra_lam[0, j]
+    expected = np.linalg.solve(dense, -np.concatenate([values[0].ravel(), extra[0]]))
+    np.testing.assert_allclose(np.concatenate([step[0].ravel(), d_lam[0]]), expected,
+                               rtol=1e-8, atol=1e-11)

@@ -17,7 +17,8 @@ ROOT = Path(flapsim.__file__).resolve().parent
 # parameters → wing modes → model → forcing → transcription → solver → orbit → metrics →
 # studies → report, plots, CLI.  A module may import only from its own layer or below.
 LAYERS = [
-    ("flapsim.options", "flapsim.units", "flapsim.threads", "flapsim.compiled", "flapsim.checks",
+    ("flapsim.options", "flapsim.units", "flapsim.threads", "flapsim.compiled", "flapsim.linear",
+     "flapsim.checks",
      "flapsim.planform", "flapsim.parameters", "flapsim.settings", "flapsim.validity",
      "flapsim.provenance"),
     ("flapsim.wing", "flapsim.derive"),

@@ -1,7 +1,7 @@
 """Newton's method on a batch of collocated periodic orbits, condensed, optionally bordered.
 
 Each interval's collocation unknowns are eliminated in terms of its first point
-(:func:`flapsim.compiled.condense`); the continuity conditions then chain the first points
+(:func:`flapsim.linear.condense`); the continuity conditions then chain the first points
 through the intervals by a prefix scan, and periodicity closes the chain with one
 ``n_states``-square solve per orbit.  The chain's product is the discrete monodromy matrix.
 
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..compiled import condense, solve
+from ..linear import bordered_step
 from .transcription import Transcription
 
 __all__ = ["ABSTOL", "Border", "Derivatives", "Inputs", "MovingMesh", "NewtonResult",
@@ -387,7 +387,7 @@ def newton_solve(transcription: Transcription, start, inputs: Inputs, *, border:
                 break
             if m:
                 columns = _columns(transcription, w[active], here, moves, by_force, by_duration)
-                step, d_lam, chain[active[keep]] = _bordered_step(
+                step, d_lam, chain[active[keep]] = bordered_step(
                     values[keep], jacobian[keep], columns[keep], extra[keep], extra_first[keep],
                     None if extra_inner is None else extra_inner[keep], extra_lam[keep], nz)
                 lam[active[keep]] += d_lam
@@ -427,43 +427,18 @@ def _columns(transcription, w, here: Inputs, moves: Derivatives, by_force, by_du
     return columns
 
 
-def _scan(transfer, offset):
-    """Compose the affine maps ``δz0[i+1] = T[i] δz0[i] + O[i]`` from the first point by a
-    prefix scan (log2(intervals) batched products rather than a Python loop): entry i of
-    the results maps δz0[0] to δz0[i+1]."""
-    k = transfer.shape[1]
-    span = 1
-    while span < k:
-        later = transfer[:, span:]
-        offset = np.concatenate([offset[:, :span], later @ offset[:, :-span]
-                                 + offset[:, span:]], axis=1)
-        transfer = np.concatenate([transfer[:, :span], later @ transfer[:, :-span]], axis=1)
-        span *= 2
-    return transfer, offset
-
-
 def _monodromy(jacobian, values, nz):
     """The discrete monodromy matrix of the linearisation given (per orbit)."""
-    _, _, transfer, offset = condense(jacobian, values[:, :, None, :], nz)
-    transfer, _ = _scan(transfer, offset)
-    return transfer[:, -1]
+    return _step(values, jacobian, nz)[1]
 
 
 def _step(values, jacobian, nz):
     """Solve ``J step = -residual`` for each orbit (``jacobian`` column by column, as
     :meth:`Transcription.evaluate` returns it); the step and the monodromy matrix."""
-    b, k, _ = values.shape
-    # collocation unknowns in terms of the first point: δZ = g + G δz0;
-    # continuity: δz0[i+1] = M[i] δz0[i] + m[i]
-    g, big_g, transfer, offset = condense(jacobian, values[:, :, None, :], nz)
-    transfer, offset = _scan(transfer, offset)
-    monodromy = transfer[:, -1]
-    # periodicity closes the cycle: δz0[k] = δz0[0]
-    first = solve(_EYE[nz] - monodromy, offset[:, -1, :, :1])[..., 0]
-    starts = np.concatenate([first[:, None], np.einsum(
-        "bkij,bj->bki", transfer[:, :-1], first) + offset[:, :-1, :, 0]], axis=1)
-    colloc = g[..., 0] + np.einsum("bkij,bkj->bki", big_g, starts)
-    step = np.concatenate([starts[:, :, None, :], colloc.reshape(b, k, -1, nz)], axis=2)
+    b, k, rows = values.shape
+    step, _, monodromy = bordered_step(values, jacobian, np.empty((b, k, 0, rows)),
+                                       np.empty((b, 0)), np.empty((b, 0, k, nz)), None,
+                                       np.empty((b, 0, 0)), nz)
     return step, monodromy
 
 
@@ -496,59 +471,6 @@ def bordered_solve(values, jacobian, columns, extra, extra_first, extra_inner, e
     d_lam : ndarray, shape (b, m)
     """
     nz = extra_first.shape[-1]
-    step, d_lam, _ = _bordered_step(values, jacobian, columns, extra, extra_first, extra_inner,
-                                    extra_lam, nz)
+    step, d_lam, _ = bordered_step(values, jacobian, columns, extra, extra_first, extra_inner,
+                                   extra_lam, nz)
     return step, d_lam
-
-
-def _bordered_step(values, jacobian, columns, extra, extra_first, extra_inner, extra_lam, nz):
-    """The bordered Newton step: the states' step, λ's step and the monodromy matrix.
-
-    With the border's columns moved to the right-hand side, every interval's step is affine
-    in the first point δz0 and in δλ; periodicity and the extra equations then close an
-    ``(n_states + m)``-square system per orbit.
-    """
-    b, k, rows = values.shape
-    m = columns.shape[2]
-    known = np.concatenate([values[:, :, None, :], columns], axis=2)
-    g, big_g, transfer, offset = condense(jacobian, known, nz)
-    transfer, offset = _scan(transfer, offset)
-    monodromy = transfer[:, -1]
-    # the first points: s[0] = δz0, s[i] = P[i-1] δz0 + c[i] + B[i] δλ (P, c, B: the scan's
-    # transfer[i-1] and offset[i-1] columns); the extra equations' gradient on each first
-    # point, with the interior's folded in through δZ = g + G s
-    folded = extra_first
-    if extra_inner is not None:
-        folded = folded + np.einsum("bmkc,bkcz->bmkz", extra_inner, big_g)
-    by_first = folded[:, :, 0] + np.einsum("bmkz,bkzy->bmy", folded[:, :, 1:], transfer[:, :-1])
-    by_known = np.einsum("bmkz,bkzj->bmj", folded[:, :, 1:], offset[:, :-1])  # (b, m, m + 1)
-    if extra_inner is not None:
-        by_known = by_known + np.einsum("bmkc,bkcj->bmj", extra_inner, g)
-    system = np.empty((b, nz + m, nz + m))
-    system[:, :nz, :nz] = _EYE[nz] - monodromy
-    system[:, :nz, nz:] = -offset[:, -1, :, 1:]
-    system[:, nz:, :nz] = by_first
-    system[:, nz:, nz:] = by_known[:, :, 1:] + extra_lam
-    rhs = np.concatenate([offset[:, -1, :, :1], (-extra - by_known[:, :, 0])[:, :, None]],
-                         axis=1)
-    unknown = solve(system, rhs)[..., 0]
-    first, d_lam = unknown[:, :nz], unknown[:, nz:]
-    later = (np.einsum("bkij,bj->bki", transfer[:, :-1], first) + offset[:, :-1, :, 0]
-             + np.einsum("bkij,bj->bki", offset[:, :-1, :, 1:], d_lam))
-    starts = np.concatenate([first[:, None], later], axis=1)
-    colloc = (g[..., 0] + np.einsum("bkcj,bj->bkc", g[..., 1:], d_lam)
-              + np.einsum("bkij,bkj->bki", big_g, starts))
-    step = np.concatenate([starts[:, :, None, :], colloc.reshape(b, k, -1, nz)], axis=2)
-    return step, d_lam, monodromy
-
-
-class _Eye(dict):
-    """Identity matrices by size, made once."""
-
-    def __missing__(self, n):
-        eye = self[n] = np.eye(n)
-        eye.setflags(write=False)
-        return eye
-
-
-_EYE = _Eye()
