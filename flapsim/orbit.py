@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import base64
 import dataclasses
+import functools
 from dataclasses import dataclass, field
 
+import casadi as ca
 import numpy as np
 
 from .collocation.mesh import Mesh
+from .compiled import Batched
 from .dynamics import Model
 from .dynamics import QUANTITIES
 from .forcing import Forcing, SineForce, forcing_from_dict, sample_forces
@@ -208,27 +211,50 @@ def energy_balance(orbits) -> np.ndarray:
 
 
 def _energy_balance(orbits) -> np.ndarray:
-    model = orbits[0].model
-    b, k = len(orbits), orbits[0].mesh.intervals
-    basis = orbits[0].mesh.basis(_NODES)  # (10, degree + 1)
-    points = np.stack([o.points for o in orbits])  # (b, k, d + 1, nz)
-    z = np.einsum("nr,bkrs->bkns", basis, points)
+    model, mesh = orbits[0].model, orbits[0].mesh
+    b, k = len(orbits), mesh.intervals
+    points = np.stack([o.points for o in orbits]) if b > 1 else orbits[0].points[None]
     tau = np.stack([o.mesh.starts[:, None] + _NODES[None, :] * o.mesh.widths[:, None]
                     for o in orbits])  # (b, k, 10)
     force = sample_forces([o.forcing for o in orbits], [o.params for o in orbits], tau)
     p = np.stack([model.parameter_vector(o.params) for o in orbits])
-    (values,) = model.quantities(z.reshape(-1, z.shape[-1]), force.reshape(-1, 1), p)
-    values = values.reshape(b, k, _NODES.size, len(QUANTITIES))
-    names = {name: i for i, name in enumerate(QUANTITIES)}
-    total = values[..., [names["power"], names["drag_power"], names["damping_power"],
-                         names["truncation_power"]]].sum(-1)
-    durations = np.stack([o.mesh.durations(o.period) for o in orbits]) / 2  # Gauss on [-1, 1]
-    net = ((total @ _WEIGHTS) * durations).sum(axis=1)
-    work = ((np.abs(values[..., names["power"]]) @ _WEIGHTS) * durations).sum(axis=1)
-    stored = values[..., [names["kinetic"], names["thorax_pe"], names["wing_pe"]]].sum(-1)
-    reference = np.maximum(work, stored.reshape(b, -1).max(axis=1))
+    durations = np.stack([o.mesh.durations(o.period) for o in orbits])
+    net, work, stored = _interval_energies(model, mesh.degree, mesh.scheme)(
+        points.reshape(b * k, -1), force.reshape(b * k, -1), durations.reshape(b * k, 1), p)
+    net, work = net.reshape(b, k).sum(axis=1), work.reshape(b, k).sum(axis=1)
+    reference = np.maximum(work, stored.reshape(b, k).max(axis=1))
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(reference > 0, np.abs(net) / reference, np.nan)
+
+
+@functools.lru_cache(maxsize=16)
+def _interval_energies(model: Model, degree: int, scheme: str) -> Batched:
+    """One mesh interval's net work of all forces, the muscle's work ``∫|P|`` (J) and its
+    largest stored energy (J), by 10-point Gauss sums on the collocation polynomial, from the
+    interval's states (its points, point by point), the muscle force at the Gauss nodes,
+    the interval's length (s) and ``p``: batched and compiled."""
+    basis = Mesh(2, degree, scheme).basis(_NODES)  # (10, degree + 1), local to an interval
+    nz, d1 = model.n_states, degree + 1
+    states = ca.SX.sym("points", d1 * nz)
+    force = ca.SX.sym("force", _NODES.size)
+    duration = ca.SX.sym("duration")
+    p = ca.SX.sym("p", len(model.parameter_names))
+    names = {name: i for i, name in enumerate(QUANTITIES)}
+    quantities = model.quantities.function
+    net = work = 0
+    stored = []
+    for node, (row, weight) in enumerate(zip(basis, _WEIGHTS)):
+        z = sum(row[r] * states[r * nz:(r + 1) * nz] for r in range(d1))
+        q = quantities(z, force[node], p)
+        net += weight * (q[names["power"]] + q[names["drag_power"]] + q[names["damping_power"]]
+                         + q[names["truncation_power"]])
+        work += weight * ca.fabs(q[names["power"]])
+        stored.append(q[names["kinetic"]] + q[names["thorax_pe"]] + q[names["wing_pe"]])
+    peak = stored[0]
+    for value in stored[1:]:
+        peak = ca.fmax(peak, value)
+    return Batched(ca.Function("interval_energies", [states, force, duration, p],
+                               [net * duration / 2, work * duration / 2, peak]))
 
 
 def velocity_reversal(points: np.ndarray, mesh: Mesh, model: Model) -> float:
