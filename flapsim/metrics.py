@@ -8,7 +8,7 @@ import numpy as np
 
 from .dynamics import QUANTITIES
 from .floquet import floquet_of
-from .forcing import SineForce, sample_forces
+from .forcing import FourierForce, SineForce, sample_forces
 from .orbit import Orbit
 from .parameters import check_integer, format_value
 
@@ -250,6 +250,8 @@ class _Batch:
         self.edges = np.stack([o.mesh.edges for o in orbits])  # (B, K + 1), from the offset
         self.period = np.array([o.period for o in orbits])
         self.sine = all(type(o.forcing) is SineForce and o.forcing.phase == 0.0 for o in orbits)
+        # smooth in time everywhere (no breakpoints inside a mesh interval)
+        self.analytic = all(isinstance(o.forcing, (SineForce, FourierForce)) for o in orbits)
         self.amplitude = np.array([o.forcing.amplitude_for(o.params) if self.sine else np.nan
                                    for o in orbits])
         self.p = np.stack([self.model.parameter_vector(o.params) for o in orbits])
@@ -385,13 +387,21 @@ def _peak(values: np.ndarray) -> np.ndarray:
     return np.where(curvature < 0, refined, mid)
 
 
-def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np.ndarray]:
-    """∫ over one period (s), per orbit, by Gauss quadrature on each interval; for absolute
-    values the intervals where the quantity changes sign are split at its roots, so the kinks
-    of |·| are integrated exactly."""
+def _integrals(batch: _Batch, gauss: dict, dense: dict, keys_abs, keys_plain,
+               smooth=()) -> dict[str, np.ndarray]:
+    """∫ over one period (s), per orbit, by 10-point Gauss quadrature on each interval
+    (``gauss``: the quantities at the Gauss nodes of every interval).
+
+    For an absolute value, an interval where the quantity changes sign between two of the
+    ``dense`` samples is split at its roots.  A quantity in ``smooth`` (smooth inside every
+    mesh interval: the muscle power of an analytic force, whose ẋ is the collocation
+    polynomial) is integrated as ``∫|p|``, exactly, with ``p`` the degree-9 interpolant
+    through its Gauss values, which matches it to rounding, split at ``p``'s roots: no
+    further evaluation of the model.  Any other (the aerodynamic force, whose spanwise
+    ``|v|v`` has kinks inside intervals near its own roots) is split at roots found on the
+    model itself, each piece by Gauss quadrature.
+    """
     b, k, m = len(batch), batch.mesh.intervals, SAMPLES_PER_INTERVAL
-    nodes = (GAUSS_NODES + 1) / 2
-    gauss = batch.on_intervals(nodes)
     # summed per orbit, not by a matrix product across orbits: BLAS rounds a row by its
     # place in the batch, and a resumed sweep must give an uninterrupted one's numbers
     if batch.uniform:
@@ -405,13 +415,37 @@ def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np
                / 2 for key in keys_plain}
     start, widths = batch.starts, batch.widths  # (B, K), normalised
     for key in keys_abs:
-        per_interval = np.abs(gauss[key]).reshape(b, k, -1) @ GAUSS_WEIGHTS * durations / 2
+        values = gauss[key].reshape(b, k, -1)
+        per_interval = np.abs(values) @ GAUSS_WEIGHTS * durations / 2
         samples = dense[key].reshape(b, k, m)
         edges = np.concatenate([samples, np.roll(samples[:, :, 0], -1, axis=1)[:, :, None]],
                                axis=2)
-        orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:]) * np.sign(edges[:, :, :-1])
-                                        < 0)
-        if orbit.size:
+        if key in smooth:
+            sign = np.sign(edges)
+            orbit, interval, j = np.nonzero((sign[:, :, 1:] != sign[:, :, :-1])
+                                            & ((sign[:, :, 1:] != 0) | (sign[:, :, :-1] != 0)))
+        else:
+            orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:])
+                                            * np.sign(edges[:, :, :-1]) < 0)
+        if orbit.size and key in smooth:
+            cell = orbit * k + interval
+            cells, which = np.unique(cell, return_inverse=True)
+            coeffs = values.reshape(b * k, -1)[cells] @ _GAUSS_FIT  # in u ∈ [-1, 1]
+            roots = _polynomial_roots(coeffs[which], -1 + 2 * j / m, -1 + 2 * (j + 1) / m)
+            # ∫|p| over each interval: |P(u_{n+1}) − P(u_n)| between consecutive bounds
+            bound_cell = np.concatenate([np.arange(cells.size)] * 2 + [which])
+            bound_u = np.concatenate([np.full(cells.size, -1.0), np.ones(cells.size), roots])
+            order = np.lexsort((bound_u, bound_cell))
+            bound_cell, bound_u = bound_cell[order], bound_u[order]
+            antiderivative = np.concatenate(
+                [coeffs / np.arange(coeffs.shape[1], 0, -1), np.zeros((cells.size, 1))], axis=1)
+            primitive = _polyval(antiderivative[bound_cell], bound_u)
+            same = bound_cell[1:] == bound_cell[:-1]
+            pieces = np.abs(np.diff(primitive))[same]
+            split = np.zeros(cells.size)
+            np.add.at(split, bound_cell[1:][same], pieces)
+            per_interval.reshape(-1)[cells] = split * durations.reshape(-1)[cells] / 2
+        elif orbit.size:
             if batch.uniform:
                 lo = start[orbit, interval] + j / (m * k)
                 hi = lo + 1 / (m * k)
@@ -419,8 +453,10 @@ def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np
                 lo = start[orbit, interval] + j * widths[orbit, interval] / m
                 hi = lo + widths[orbit, interval] / m
             floor = 1e-14 * np.max(np.abs(samples), axis=(1, 2))[orbit]
+            # the drag's zero at a velocity reversal, which the solver puts on a mesh point
+            at_reversal = (key == "aero") & ((j == 0) | (j == m - 1))
             roots = _roots(batch, key, orbit, lo, hi, edges[orbit, interval, j],
-                           edges[orbit, interval, j + 1], floor)
+                           edges[orbit, interval, j + 1], floor, at_reversal)
             # split the intervals at the roots: pieces between consecutive sorted bounds
             cell = orbit * k + interval
             cells = np.unique(cell)
@@ -432,7 +468,7 @@ def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np
             same = bound_cell[1:] == bound_cell[:-1]
             piece_cell = bound_cell[1:][same]
             lo, hi = bound_tau[:-1][same], bound_tau[1:][same]
-            tau = lo[:, None] + (hi - lo)[:, None] * nodes[None, :]
+            tau = lo[:, None] + (hi - lo)[:, None] * (GAUSS_NODES[None, :] + 1) / 2
             values = np.abs(batch.evaluate((piece_cell // k)[:, None], tau)[key])
             pieces = values @ GAUSS_WEIGHTS * (hi - lo) * batch.period[piece_cell // k] / 2
             split = np.zeros(b * k)
@@ -442,15 +478,44 @@ def _integrals(batch: _Batch, dense: dict, keys_abs, keys_plain) -> dict[str, np
     return out
 
 
-def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor) -> np.ndarray:
+def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """A root of each polynomial (row of ``coeffs``, highest power first) in its bracket
+    [lo, hi], by Newton kept inside the bracket by bisection; where the polynomial does not
+    change sign there (a sample's sign off by rounding), some point of the bracket, which
+    splits ``∫|p|`` harmlessly."""
+    g_lo = np.sign(_polyval(coeffs, lo))
+    slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+    a, b = lo.astype(float), hi.astype(float)
+    u = (a + b) / 2
+    for _ in range(_ROOT_ITERATIONS):
+        g = _polyval(coeffs, u)
+        right = np.sign(g) == g_lo  # the root is right of u
+        a, b = np.where(right, u, a), np.where(right, b, u)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = u - g / _polyval(slope, u)
+        inside = (newton >= a) & (newton <= b)
+        if inside.all() and np.max(np.abs(newton - u)) < 1e-15:
+            return newton
+        u = np.where(inside, newton, (a + b) / 2)
+    return u
+
+
+def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor,
+           quadratic) -> np.ndarray:
     """Roots of ``key`` of orbits ``which`` in the brackets [lo, hi] (normalised time), by
     the Illinois method, all brackets at once.
 
     A bracket is done when it is narrower than 1e-8 of a mesh interval or an end's value is
     below ``floor``: a root misplaced by δ changes ∫|g| by O(g′δ²), 1e-16 of the interval's
-    integral here.
+    integral here.  Where ``quadratic`` (bool per bracket), the quantity vanishes like
+    ``u|u|`` (the quadratic drag at a velocity reversal), where regula falsi converges only
+    linearly: there it is solved as ``sign(g) √|g|``, whose root is simple.
     """
-    g_lo, g_hi = np.asarray(g_lo, float), np.asarray(g_hi, float)
+    def transform(g):
+        return np.where(quadratic, np.sign(g) * np.sqrt(np.abs(g)), g)
+
+    g_lo, g_hi = transform(np.asarray(g_lo, float)), transform(np.asarray(g_hi, float))
+    floor = transform(floor)
     width = 1e-8 / batch.mesh.intervals
     side = np.zeros(lo.shape, dtype=int)  # which end moved last: -1 lo, +1 hi
     for _ in range(60):
@@ -458,7 +523,7 @@ def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor) -> np.ndar
         if done.all():
             break
         s = np.where(done, lo, (lo * g_hi - hi * g_lo) / (g_hi - g_lo))
-        g_s = np.where(done, g_lo, batch.evaluate(which, s)[key])
+        g_s = np.where(done, g_lo, transform(batch.evaluate(which, s)[key]))
         moves_hi = (np.sign(g_s) != np.sign(g_lo)) & ~done
         moves_lo = ~moves_hi & ~done
         # Illinois: when the same end moves twice running, halve the other end's value
@@ -468,6 +533,19 @@ def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor) -> np.ndar
         lo, g_lo = np.where(moves_lo, s, lo), np.where(moves_lo, g_s, g_lo)
         side = np.where(moves_hi, 1, np.where(moves_lo, -1, side))
     return np.where(np.abs(g_lo) < np.abs(g_hi), lo, hi)
+
+
+def _polyval(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Each row's polynomial (highest power first) at its own ``u``."""
+    value = np.zeros(np.shape(u))
+    for column in coeffs.T:
+        value = value * u + column
+    return value
+
+
+_ROOT_ITERATIONS = 60
+#: Gauss values of one interval @ _GAUSS_FIT = the interpolant's coefficients in u ∈ [-1, 1]
+_GAUSS_FIT = np.linalg.inv(np.vander(GAUSS_NODES)).T
 
 
 def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> np.ndarray:
@@ -525,9 +603,11 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
     batch = _Batch(orbits)
     m = SAMPLES_PER_INTERVAL
     d = batch.on_intervals(np.arange(m) / m)
-    plain = _integrals(batch, d, (), ("power", "drag_power", "damping_power",
-                                      "truncation_power"))
-    absolute = _integrals(batch, d, ("power", "aero"), ())
+    gauss = batch.on_intervals((GAUSS_NODES + 1) / 2)
+    plain = _integrals(batch, gauss, d, (), ("power", "drag_power", "damping_power",
+                                             "truncation_power"))
+    absolute = _integrals(batch, gauss, d, ("power", "aero"), (),
+                          smooth=("power",) if batch.analytic else ())
     if not batch.uniform:  # a segmented mesh's peaks and phases from samples uniform in time
         rows = np.array([i for i, o in enumerate(orbits) if not o.mesh.uniform])
         tau = np.arange(batch.mesh.intervals * m) / (batch.mesh.intervals * m)
