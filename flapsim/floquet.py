@@ -199,12 +199,12 @@ def floquet_of_maps(maps: np.ndarray) -> Floquet | list[Floquet]:
     if maps.ndim == 3:
         return floquet_of_maps(maps[None])[0]
     b, k, nz, _ = maps.shape
-    before = np.empty((b, k + 1, nz, nz))  # before[:, i] = T_i … T_1 (T_0 … : identity)
-    after = np.empty((b, k + 1, nz, nz))  # after[:, i] = T_k … T_{i+1}
-    before[:, 0] = after[:, k] = np.eye(nz)
-    for i in range(k):
-        before[:, i + 1] = maps[:, i] @ before[:, i]
-        after[:, k - 1 - i] = after[:, k - i] @ maps[:, k - 1 - i]
+    eye = np.broadcast_to(np.eye(nz), (b, 1, nz, nz))
+    # before[:, i] = T_i … T_1 (before[:, 0] the identity), after[:, i] = T_k … T_{i+1}:
+    # prefix products by a scan, log2(k) batched products rather than 2k small ones
+    before = np.concatenate([eye, _prefix_products(maps)], axis=1)
+    after = np.concatenate([_prefix_products(maps[:, ::-1], later_first=False)[:, ::-1], eye],
+                           axis=1)
     norm = np.linalg.norm
     single = norm(maps, axis=(2, 3))  # Frobenius
     spread = _EPS * np.sum(norm(after[:, 1:], axis=(2, 3)) * single
@@ -223,6 +223,18 @@ def floquet_of_maps(maps: np.ndarray) -> Floquet | list[Floquet]:
     for j in range(b):
         order = np.lexsort((-mu[j].imag, -np.abs(mu[j])))
         out.append(Floquet(mu[j][order], (kappa[j] * spread[j])[order], float(products[j]), k))
+    return out
+
+
+def _prefix_products(maps: np.ndarray, *, later_first: bool = True) -> np.ndarray:
+    """Entry i: ``M_i … M_0`` (``later_first``) or ``M_0 … M_i`` of the maps ``M`` along
+    axis 1, by a prefix scan."""
+    out = maps.copy()
+    span, k = 1, maps.shape[1]
+    while span < k:
+        out[:, span:] = (out[:, span:] @ out[:, :-span] if later_first
+                         else out[:, :-span] @ out[:, span:])
+        span *= 2
     return out
 
 

@@ -480,21 +480,24 @@ def _integrals(batch: _Batch, gauss: dict, dense: dict, keys_abs, keys_plain,
 
 def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """A root of each polynomial (row of ``coeffs``, highest power first) in its bracket
-    [lo, hi], by Newton kept inside the bracket by bisection; where the polynomial does not
-    change sign there (a sample's sign off by rounding), some point of the bracket, which
-    splits ``∫|p|`` harmlessly."""
-    g_lo = np.sign(_polyval(coeffs, lo))
+    [lo, hi], by Newton from the secant's root, kept inside the bracket by bisection; where
+    the polynomial does not change sign there (a sample's sign off by rounding), some point
+    of the bracket, which splits ``∫|p|`` harmlessly."""
     slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
     a, b = lo.astype(float), hi.astype(float)
-    u = (a + b) / 2
+    g_a, g_b = _polyval(coeffs, a), _polyval(coeffs, b)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = np.where(g_a != g_b, a - g_a * (b - a) / (g_b - g_a), (a + b) / 2)
+    u = np.clip(np.nan_to_num(u, nan=0.0), a, b)
+    sign_a = np.sign(g_a)
     for _ in range(_ROOT_ITERATIONS):
         g = _polyval(coeffs, u)
-        right = np.sign(g) == g_lo  # the root is right of u
+        right = np.sign(g) == sign_a  # the root is right of u
         a, b = np.where(right, u, a), np.where(right, b, u)
         with np.errstate(divide="ignore", invalid="ignore"):
             newton = u - g / _polyval(slope, u)
         inside = (newton >= a) & (newton <= b)
-        if inside.all() and np.max(np.abs(newton - u)) < 1e-15:
+        if inside.all() and np.max(np.abs(newton - u)) < 1e-14:
             return newton
         u = np.where(inside, newton, (a + b) / 2)
     return u
@@ -536,11 +539,9 @@ def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor,
 
 
 def _polyval(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Each row's polynomial (highest power first) at its own ``u``."""
-    value = np.zeros(np.shape(u))
-    for column in coeffs.T:
-        value = value * u + column
-    return value
+    """Each row's polynomial (highest power first) at its own ``u`` (|u| ≤ 1)."""
+    powers = np.asarray(u, dtype=float)[:, None] ** np.arange(coeffs.shape[1] - 1, -1, -1)
+    return np.einsum("nc,nc->n", coeffs, powers)
 
 
 _ROOT_ITERATIONS = 60
