@@ -129,10 +129,7 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
     options = dict(forcings=[forcing], tolerance=tolerance, energy_tolerance=energy_tolerance,
                    align=align, monodromy=monodromy)
     attempts, candidate = [], None
-    levels = [mesh]
-    while fallback and levels[-1].intervals * 2 <= max_intervals:
-        levels.append(levels[-1].refined(2))
-    for level, grid in enumerate(levels):
+    for level, grid in enumerate(_refinements(mesh, max_intervals if fallback else 0)):
         if level == 0 and warm is not None:
             start_mesh, start = extrapolate([warm], params, mesh=grid, align=align)
             how = "warm start"
@@ -162,6 +159,14 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
                 break
     raise _failure(model, params, forcing, attempts, tolerance, energy_tolerance,
                    max_intervals, fallback)
+
+
+def _refinements(mesh: Mesh, max_intervals: int):
+    """The mesh, then each twice as fine up to ``max_intervals``, made only when needed."""
+    yield mesh
+    while mesh.intervals * 2 <= max_intervals:
+        mesh = mesh.refined(2)
+        yield mesh
 
 
 def _failure(model, params, forcing, attempts, tolerance, energy_tolerance, max_intervals,

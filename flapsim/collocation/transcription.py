@@ -63,6 +63,7 @@ class Transcription:
         k, d, nz = mesh.intervals, mesh.degree, model.n_states
         self.shape = (k, d + 1, nz)
         self.n_unknowns = k * (d + 1) * nz
+        self._following = (np.arange(k) + 1) % k  # each interval's successor
         n_p = len(model.parameter_names)
 
         z = ca.SX.sym("z", (d + 1) * nz)  # one interval's points, point by point
@@ -140,7 +141,7 @@ class Transcription:
             Parameter vectors (SI).
         """
         b, k, d1, nz = w.shape
-        following = np.roll(w[:, :, 0, :], -1, axis=1)
+        following = w[:, self._following, 0, :]
         (values,) = self.values(w.reshape(b * k, -1), following.reshape(b * k, -1),
                                 force.reshape(b * k, -1), durations.reshape(b * k, 1), scale, p)
         return values.reshape(b, k, self.rows)
@@ -184,7 +185,7 @@ class Transcription:
         """
         b, k, d1, nz = w.shape
         rows = self.rows
-        following = np.roll(w[:, :, 0, :], -1, axis=1)
+        following = w[:, self._following, 0, :]
         values, by_state, by_force, by_duration = self.jacobian(
             w.reshape(b * k, -1), following.reshape(b * k, -1), force.reshape(b * k, -1),
             durations.reshape(b * k, 1), scale, p)  # per-orbit rows serve all k intervals
@@ -213,7 +214,7 @@ class Transcription:
             Column by column, per unit of each parameter's SI value.
         """
         b, k, d1, nz = w.shape
-        following = np.roll(w[:, :, 0, :], -1, axis=1)
+        following = w[:, self._following, 0, :]
         (by_p,) = self.parameter_jacobian(
             w.reshape(b * k, -1), following.reshape(b * k, -1), force.reshape(b * k, -1),
             durations.reshape(b * k, 1), scale, p)
