@@ -3,11 +3,16 @@
 For each system (rigid, flexible; paper formulation, hawkmoth defaults) it times:
 - the transient route: CVODES from rest over 50 wingbeats (the paper's ode45 procedure), at
   tolerances that match the orbit's accuracy on the input energy;
-- a cold steady state (from rest, mesh alignment included);
+- a cold steady state (from rest, mesh alignment included): best of 3 at the baseline, and
+  the median of 5 at nearby frequencies, each with a new Parameters;
 - a warm steady state from the converged orbit (the same parameters);
 - a warm steady state from a neighbouring frequency (Δf = 0.25 Hz, one step of the paper's
-  15–35 Hz sweep with 81 points), as a sweep sees it.
-It prints times, the ratios to the transient, and the input energies side by side.
+  15–35 Hz sweep with 81 points): best of 50 from the same neighbour, and as a user's loop
+  calls it (issue 12): ``steady_state(model, params.replace(frequency=f), warm=previous)``
+  with a new Parameters each call, the median of 20 steps of 0.25 Hz;
+- the metrics of one orbit (median of 20).
+It prints times, the ratios to the transient, the input energies side by side, and the
+targets of issue 12 (warm ≤ 0.5 ms, cold ≤ 5 ms, metrics ≤ 0.5 ms).
 """
 
 from __future__ import annotations
@@ -35,11 +40,36 @@ def best_of(fn, repeats):
     return best, result
 
 
+def median_of(fn, repeats):
+    """Median wall time (s) of ``repeats`` calls."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def user_loop(model, params, steps=20, df=0.25):
+    """The median time (s) of a warm-started frequency loop's steps, each with a new
+    Parameters, and the Newton iterations of each step."""
+    previous = steady_state(model, params.replace(frequency=20.0))
+    times, iterations = [], []
+    for i in range(1, steps + 1):
+        here = params.replace(frequency=20.0 + df * i)
+        start = time.perf_counter()
+        previous = steady_state(model, here, warm=previous)
+        times.append(time.perf_counter() - start)
+        iterations.append(previous.iterations)
+    return float(np.median(times)), iterations
+
+
 def main():
     params = flapsim.hawkmoth()
     neighbour = params.replace(frequency=params.frequency - 0.25)
-    print(f"{'':10s}{'route':38s}{'time':>12s}{'speed-up':>10s}{'E_in (mJ)':>16s}"
-          f"{'rel. diff':>11s}")
+    targets = {"cold": 5e-3, "loop": 0.5e-3, "metrics": 0.5e-3}
+    print(f"{'':10s}{'route':42s}{'time':>12s}{'speed-up':>10s}{'E_in (mJ)':>16s}"
+          f"{'rel. diff':>11s}  target")
     for n_modes, label in ((0, "rigid"), (1, "flexible")):
         model = flapsim.model(n_modes, "paper")
         time_grid = np.linspace(0, BEATS / params.frequency, BEATS * 100 + 1)
@@ -47,19 +77,34 @@ def main():
         reference = run.energy_per_wingbeat()
         steady_state(model, params)  # builds the collocation functions once
         t_cold, cold = best_of(lambda: steady_state(model, params), 3)
+        nearby = iter(params.frequency + np.array([0.13, -0.11, 0.29, -0.37, 0.41]))
+        t_cold_median = median_of(
+            lambda: steady_state(model, params.replace(frequency=next(nearby))), 5)
         t_warm, warm = best_of(lambda: steady_state(model, params, warm=cold), 200)
         near = steady_state(model, neighbour)
         t_near, from_near = best_of(lambda: steady_state(model, params, warm=near), 50)
-        rows = [(f"CVODES transient, {BEATS} wingbeats", t_transient, reference),
-                ("steady state, cold (from rest)", t_cold, cold.metrics().energy_input),
-                ("steady state, warm (same parameters)", t_warm, warm.metrics().energy_input),
-                ("steady state, warm from f − 0.25 Hz", t_near,
-                 from_near.metrics().energy_input)]
-        for name, seconds, energy in rows:
-            print(f"{label:10s}{name:38s}{seconds * 1e3:9.3f} ms{t_transient / seconds:9.0f}×"
-                  f"{energy * 1e3:16.10f}{energy / reference - 1:11.1e}")
-        t_metrics, _ = best_of(lambda: cold.metrics(), 10)
-        print(f"{label:10s}{'metrics of one orbit':38s}{t_metrics * 1e3:9.3f} ms")
+        t_loop, iterations = user_loop(model, params)
+        t_metrics = median_of(lambda: cold.metrics(), 20)
+        energy = cold.metrics().energy_input
+        rows = [(f"CVODES transient, {BEATS} wingbeats", t_transient, reference, None),
+                ("steady state, cold (from rest)", t_cold, energy, None),
+                ("  median of 5, new Parameters each", t_cold_median, None, "cold"),
+                ("steady state, warm (same parameters)", t_warm, warm.metrics().energy_input,
+                 None),
+                ("steady state, warm from f − 0.25 Hz", t_near, from_near.metrics().energy_input,
+                 None),
+                ("  user's loop: median of 20 steps", t_loop, None, "loop"),
+                ("metrics of one orbit (median of 20)", t_metrics, None, "metrics")]
+        for name, seconds, value, target in rows:
+            energy_text = (f"{value * 1e3:16.10f}{value / reference - 1:11.1e}"
+                           if value is not None else " " * 27)
+            goal = "" if target is None else (
+                f"  ≤ {targets[target] * 1e3:g} ms: "
+                f"{'met' if seconds <= targets[target] else 'missed'}")
+            print(f"{label:10s}{name:42s}{seconds * 1e3:9.3f} ms{t_transient / seconds:9.0f}×"
+                  f"{energy_text}{goal}")
+        print(f"{label:10s}{'  Newton iterations of the loop steps':42s}"
+              f"{' '.join(str(i) for i in iterations)}")
 
 
 if __name__ == "__main__":

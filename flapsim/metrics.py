@@ -417,35 +417,67 @@ def _integrals(batch: _Batch, gauss: dict, dense: dict, keys_abs, keys_plain,
     for key in keys_abs:
         values = gauss[key].reshape(b, k, -1)
         per_interval = np.abs(values) @ GAUSS_WEIGHTS * durations / 2
+        if key in smooth:  # (einsum, not BLAS: each row's rounding its own, as above)
+            coeffs = np.einsum("nc,cd->nd", values.reshape(b * k, -1), _GAUSS_FIT)  # u ∈ [-1, 1]
+            slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+            at = np.einsum("nc,cj->nj", coeffs, _SAMPLE_POWERS).reshape(b, k, m + 1)
+            rate = np.einsum("nc,cj->nj", slope, _SAMPLE_POWERS[1:]).reshape(b, k, m + 1)
+            # the sign just right and just left of each sample; at a zero (a velocity
+            # reversal on the mesh point, as a rule) the slope's, so that a root just
+            # beside it (the force's zero) is not lost to the zero's rounding
+            zero = np.abs(at) <= 1e-12 * np.max(np.abs(at), axis=(1, 2), keepdims=True)
+            right_of = np.where(zero, np.sign(rate), np.sign(at))
+            left_of = np.where(zero, -np.sign(rate), np.sign(at))
+            lo_of = -1 + 2 * np.arange(m) / m  # the brackets' ends in u
+            orbit, interval, j = np.nonzero(right_of[:, :, :-1] * left_of[:, :, 1:] < 0)
+            lo, hi = lo_of[j], lo_of[j] + 2 / m
+            sign_lo = right_of[orbit, interval, j]
+            # a lobe hidden between two samples of one sign (a reversal next to the force's
+            # zero): |p| falls from one end and rises to the other; p at the extremum between
+            # has the other sign, and each half holds a root
+            dips = (right_of[:, :, :-1] == left_of[:, :, 1:]) & (right_of[:, :, :-1] != 0) \
+                & (np.sign(rate[:, :, :-1]) == -right_of[:, :, :-1]) \
+                & (np.sign(rate[:, :, 1:]) == left_of[:, :, 1:])
+            d_orbit, d_interval, d_j = np.nonzero(dips)
+            if d_orbit.size:
+                d_cell = d_orbit * k + d_interval
+                middle = _polynomial_roots(slope[d_cell], lo_of[d_j], lo_of[d_j] + 2 / m,
+                                           np.sign(rate[d_orbit, d_interval, d_j]))
+                outside = right_of[d_orbit, d_interval, d_j]
+                lobe = np.sign(_polyval(coeffs[d_cell], middle)) == -outside
+                d_orbit, d_interval, d_j = d_orbit[lobe], d_interval[lobe], d_j[lobe]
+                middle, outside = middle[lobe], outside[lobe]
+                orbit = np.concatenate([orbit, d_orbit, d_orbit])
+                interval = np.concatenate([interval, d_interval, d_interval])
+                lo = np.concatenate([lo, lo_of[d_j], middle])
+                hi = np.concatenate([hi, middle, lo_of[d_j] + 2 / m])
+                sign_lo = np.concatenate([sign_lo, outside, -outside])
+            if orbit.size:
+                cell = orbit * k + interval
+                cells, which = np.unique(cell, return_inverse=True)
+                roots = _polynomial_roots(coeffs[cell], lo, hi, sign_lo)
+                # ∫|p| over each interval: |P(u_{n+1}) − P(u_n)| between consecutive bounds
+                bound_cell = np.concatenate([np.arange(cells.size)] * 2 + [which])
+                bound_u = np.concatenate([np.full(cells.size, -1.0), np.ones(cells.size),
+                                          roots])
+                order = np.lexsort((bound_u, bound_cell))
+                bound_cell, bound_u = bound_cell[order], bound_u[order]
+                antiderivative = np.concatenate(
+                    [coeffs[cells] / np.arange(coeffs.shape[1], 0, -1),
+                     np.zeros((cells.size, 1))], axis=1)
+                primitive = _polyval(antiderivative[bound_cell], bound_u)
+                same = bound_cell[1:] == bound_cell[:-1]
+                pieces = np.abs(np.diff(primitive))[same]
+                split = np.zeros(cells.size)
+                np.add.at(split, bound_cell[1:][same], pieces)
+                per_interval.reshape(-1)[cells] = split * durations.reshape(-1)[cells] / 2
+            out[key] = per_interval.sum(axis=1)
+            continue
         samples = dense[key].reshape(b, k, m)
         edges = np.concatenate([samples, np.roll(samples[:, :, 0], -1, axis=1)[:, :, None]],
                                axis=2)
-        if key in smooth:
-            sign = np.sign(edges)
-            orbit, interval, j = np.nonzero((sign[:, :, 1:] != sign[:, :, :-1])
-                                            & ((sign[:, :, 1:] != 0) | (sign[:, :, :-1] != 0)))
-        else:
-            orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:])
-                                            * np.sign(edges[:, :, :-1]) < 0)
-        if orbit.size and key in smooth:
-            cell = orbit * k + interval
-            cells, which = np.unique(cell, return_inverse=True)
-            coeffs = values.reshape(b * k, -1)[cells] @ _GAUSS_FIT  # in u ∈ [-1, 1]
-            roots = _polynomial_roots(coeffs[which], -1 + 2 * j / m, -1 + 2 * (j + 1) / m)
-            # ∫|p| over each interval: |P(u_{n+1}) − P(u_n)| between consecutive bounds
-            bound_cell = np.concatenate([np.arange(cells.size)] * 2 + [which])
-            bound_u = np.concatenate([np.full(cells.size, -1.0), np.ones(cells.size), roots])
-            order = np.lexsort((bound_u, bound_cell))
-            bound_cell, bound_u = bound_cell[order], bound_u[order]
-            antiderivative = np.concatenate(
-                [coeffs / np.arange(coeffs.shape[1], 0, -1), np.zeros((cells.size, 1))], axis=1)
-            primitive = _polyval(antiderivative[bound_cell], bound_u)
-            same = bound_cell[1:] == bound_cell[:-1]
-            pieces = np.abs(np.diff(primitive))[same]
-            split = np.zeros(cells.size)
-            np.add.at(split, bound_cell[1:][same], pieces)
-            per_interval.reshape(-1)[cells] = split * durations.reshape(-1)[cells] / 2
-        elif orbit.size:
+        orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:]) * np.sign(edges[:, :, :-1]) < 0)
+        if orbit.size:
             if batch.uniform:
                 lo = start[orbit, interval] + j / (m * k)
                 hi = lo + 1 / (m * k)
@@ -478,21 +510,17 @@ def _integrals(batch: _Batch, gauss: dict, dense: dict, keys_abs, keys_plain,
     return out
 
 
-def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                      sign_lo: np.ndarray) -> np.ndarray:
     """A root of each polynomial (row of ``coeffs``, highest power first) in its bracket
-    [lo, hi], by Newton from the secant's root, kept inside the bracket by bisection; where
-    the polynomial does not change sign there (a sample's sign off by rounding), some point
-    of the bracket, which splits ``∫|p|`` harmlessly."""
+    [lo, hi], given its sign just right of ``lo``: by Newton, kept inside the bracket by
+    bisection, from the bracket's middle."""
     slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
     a, b = lo.astype(float), hi.astype(float)
-    g_a, g_b = _polyval(coeffs, a), _polyval(coeffs, b)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = np.where(g_a != g_b, a - g_a * (b - a) / (g_b - g_a), (a + b) / 2)
-    u = np.clip(np.nan_to_num(u, nan=0.0), a, b)
-    sign_a = np.sign(g_a)
+    u = (a + b) / 2
     for _ in range(_ROOT_ITERATIONS):
         g = _polyval(coeffs, u)
-        right = np.sign(g) == sign_a  # the root is right of u
+        right = np.sign(g) == sign_lo  # the root is right of u
         a, b = np.where(right, u, a), np.where(right, b, u)
         with np.errstate(divide="ignore", invalid="ignore"):
             newton = u - g / _polyval(slope, u)
@@ -547,6 +575,9 @@ def _polyval(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
 _ROOT_ITERATIONS = 60
 #: Gauss values of one interval @ _GAUSS_FIT = the interpolant's coefficients in u ∈ [-1, 1]
 _GAUSS_FIT = np.linalg.inv(np.vander(GAUSS_NODES)).T
+#: coefficients @ _SAMPLE_POWERS = the interpolant at the samples' u = -1 + 2j/m, j = 0…m
+_SAMPLE_POWERS = np.vander(-1 + 2 * np.arange(SAMPLES_PER_INTERVAL + 1) / SAMPLES_PER_INTERVAL,
+                           GAUSS_NODES.size).T
 
 
 def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> np.ndarray:

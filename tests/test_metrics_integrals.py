@@ -29,6 +29,9 @@ def _brute_force(orbit):
 
 @pytest.mark.parametrize("n_modes, formulation, frequency", [
     (0, "paper", 25.0),  # the drag's u|u| zero at a reversal on a mesh point
+    # the force's zero 0.12 of an interval after the top reversal: a lobe of negative power
+    # between two samples of one sign (missed before: E_in 1e-7 low)
+    (0, "paper", 22.5), (0, "exact", 22.5),
     (1, "paper", 25.0), (1, "paper", 15.0), (2, "exact", 15.0), (2, "exact", 35.0)])
 def test_rectified_integrals_match_brute_force(n_modes, formulation, frequency):
     orbit = steady_state(flapsim.model(n_modes, formulation),
