@@ -12,13 +12,23 @@ paper formulation, hawkmoth defaults otherwise.  It times:
   ``--stride 1``), and the per-orbit time is scaled to the study.
 It prints wall times, the time per orbit, the ratio, and how far the two routes' input
 energies are apart on the sampled points.
+
+Then a single study as a user runs it from the command line (issue 12): ``flapsim sweep
+--vary frequency=15:35:81 --vary force_amplitude=1,1.5,2 --both --out b.csv`` (486 orbits)
+and the same with 21 frequencies (126 orbits), each a whole process (best of 2); the
+difference over the difference in orbits is the cost of one orbit at the margin, start-up
+excluded, set against the CVODES route's time per orbit from the same run.
 """
 
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
+import tempfile
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -107,6 +117,33 @@ def main():
     print(f"input energy, CVODES after {BEATS} beats vs orbit on the timed points: "
           f"median {np.median(differences):.1e}, max {np.max(differences):.1e} "
           f"(the transient's distance from steady state)")
+    cli_margin(per_transient)
+
+
+def cli_study(points: int, directory: Path) -> float:
+    """Wall time (s) of one whole ``flapsim sweep`` process over ``points`` frequencies and
+    three force amplitudes, both systems, to CSV (best of 2)."""
+    command = [sys.executable, "-m", "flapsim.cli", "sweep", "--vary", f"frequency=15:35:{points}",
+               "--vary", "force_amplitude=1,1.5,2", "--both", "--out",
+               str(directory / f"b{points}.csv")]
+    best = np.inf
+    for _ in range(2):
+        (directory / f"b{points}.csv").unlink(missing_ok=True)
+        start = time.perf_counter()
+        subprocess.run(command, check=True, capture_output=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def cli_margin(per_transient: float) -> None:
+    """The command-line study's cost per orbit at the margin, against CVODES's per orbit."""
+    with tempfile.TemporaryDirectory() as work:
+        large, small = cli_study(81, Path(work)), cli_study(21, Path(work))
+    margin = (large - small) / (486 - 126)
+    print(f"flapsim sweep (one study, CLI): 486 orbits {large:.2f} s, 126 orbits {small:.2f} s; "
+          f"at the margin {margin * 1e3:.3f} ms per orbit, "
+          f"{per_transient / margin:.0f}× the CVODES route's {per_transient * 1e3:.1f} ms "
+          f"(target ≥ 100×: {'met' if per_transient / margin >= 100 else 'missed'})")
 
 
 if __name__ == "__main__":

@@ -11,14 +11,13 @@ from .floquet import floquet_of
 from .forcing import FourierForce, SineForce, sample_forces
 from .orbit import Orbit
 from .parameters import check_integer, format_value
+from .rectify import GAUSS_NODES, SAMPLES_PER_INTERVAL, period_integrals
 
 __all__ = ["DESCRIPTIONS", "HINGE_AMPLITUDE", "MAX_WAVEFORM_SAMPLES", "METRICS", "Metrics",
            "UNITS", "WAVEFORMS", "Waveforms", "hinge_amplitude", "metrics_of", "waveforms"]
 
-SAMPLES_PER_INTERVAL = 16
 #: The most samples :func:`waveforms` takes (each series is then 80 MB).
 MAX_WAVEFORM_SAMPLES = 10**7
-GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(10)
 
 #: Every metric: its SI unit and what it is (the one place units and descriptions live).
 METRICS: dict[str, tuple[str, str]] = {
@@ -387,199 +386,6 @@ def _peak(values: np.ndarray) -> np.ndarray:
     return np.where(curvature < 0, refined, mid)
 
 
-def _integrals(batch: _Batch, gauss: dict, dense: dict, keys_abs, keys_plain,
-               smooth=()) -> dict[str, np.ndarray]:
-    """∫ over one period (s), per orbit, by 10-point Gauss quadrature on each interval
-    (``gauss``: the quantities at the Gauss nodes of every interval).
-
-    For an absolute value, an interval where the quantity changes sign between two of the
-    ``dense`` samples is split at its roots.  A quantity in ``smooth`` (smooth inside every
-    mesh interval: the muscle power of an analytic force, whose ẋ is the collocation
-    polynomial) is integrated as ``∫|p|``, exactly, with ``p`` the degree-9 interpolant
-    through its Gauss values, which matches it to rounding, split at ``p``'s roots: no
-    further evaluation of the model.  Any other (the aerodynamic force, whose spanwise
-    ``|v|v`` has kinks inside intervals near its own roots) is split at roots found on the
-    model itself, each piece by Gauss quadrature.
-    """
-    b, k, m = len(batch), batch.mesh.intervals, SAMPLES_PER_INTERVAL
-    # summed per orbit, not by a matrix product across orbits: BLAS rounds a row by its
-    # place in the batch, and a resumed sweep must give an uninterrupted one's numbers
-    if batch.uniform:
-        dt = batch.period / k
-        out = {key: (gauss[key].reshape(b, k, -1) @ GAUSS_WEIGHTS).sum(axis=1) * dt / 2
-               for key in keys_plain}
-        durations = np.broadcast_to(dt[:, None], (b, k))
-    else:
-        durations = batch.widths * batch.period[:, None]  # (B, K) interval lengths (s)
-        out = {key: ((gauss[key].reshape(b, k, -1) @ GAUSS_WEIGHTS) * durations).sum(axis=1)
-               / 2 for key in keys_plain}
-    start, widths = batch.starts, batch.widths  # (B, K), normalised
-    for key in keys_abs:
-        values = gauss[key].reshape(b, k, -1)
-        per_interval = np.abs(values) @ GAUSS_WEIGHTS * durations / 2
-        if key in smooth:  # (einsum, not BLAS: each row's rounding its own, as above)
-            coeffs = np.einsum("nc,cd->nd", values.reshape(b * k, -1), _GAUSS_FIT)  # u ∈ [-1, 1]
-            slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
-            at = np.einsum("nc,cj->nj", coeffs, _SAMPLE_POWERS).reshape(b, k, m + 1)
-            rate = np.einsum("nc,cj->nj", slope, _SAMPLE_POWERS[1:]).reshape(b, k, m + 1)
-            # the sign just right and just left of each sample; at a zero (a velocity
-            # reversal on the mesh point, as a rule) the slope's, so that a root just
-            # beside it (the force's zero) is not lost to the zero's rounding
-            zero = np.abs(at) <= 1e-12 * np.max(np.abs(at), axis=(1, 2), keepdims=True)
-            right_of = np.where(zero, np.sign(rate), np.sign(at))
-            left_of = np.where(zero, -np.sign(rate), np.sign(at))
-            lo_of = -1 + 2 * np.arange(m) / m  # the brackets' ends in u
-            orbit, interval, j = np.nonzero(right_of[:, :, :-1] * left_of[:, :, 1:] < 0)
-            lo, hi = lo_of[j], lo_of[j] + 2 / m
-            sign_lo = right_of[orbit, interval, j]
-            # a lobe hidden between two samples of one sign (a reversal next to the force's
-            # zero): |p| falls from one end and rises to the other; p at the extremum between
-            # has the other sign, and each half holds a root
-            dips = (right_of[:, :, :-1] == left_of[:, :, 1:]) & (right_of[:, :, :-1] != 0) \
-                & (np.sign(rate[:, :, :-1]) == -right_of[:, :, :-1]) \
-                & (np.sign(rate[:, :, 1:]) == left_of[:, :, 1:])
-            d_orbit, d_interval, d_j = np.nonzero(dips)
-            if d_orbit.size:
-                d_cell = d_orbit * k + d_interval
-                middle = _polynomial_roots(slope[d_cell], lo_of[d_j], lo_of[d_j] + 2 / m,
-                                           np.sign(rate[d_orbit, d_interval, d_j]))
-                outside = right_of[d_orbit, d_interval, d_j]
-                lobe = np.sign(_polyval(coeffs[d_cell], middle)) == -outside
-                d_orbit, d_interval, d_j = d_orbit[lobe], d_interval[lobe], d_j[lobe]
-                middle, outside = middle[lobe], outside[lobe]
-                orbit = np.concatenate([orbit, d_orbit, d_orbit])
-                interval = np.concatenate([interval, d_interval, d_interval])
-                lo = np.concatenate([lo, lo_of[d_j], middle])
-                hi = np.concatenate([hi, middle, lo_of[d_j] + 2 / m])
-                sign_lo = np.concatenate([sign_lo, outside, -outside])
-            if orbit.size:
-                cell = orbit * k + interval
-                cells, which = np.unique(cell, return_inverse=True)
-                roots = _polynomial_roots(coeffs[cell], lo, hi, sign_lo)
-                # ∫|p| over each interval: |P(u_{n+1}) − P(u_n)| between consecutive bounds
-                bound_cell = np.concatenate([np.arange(cells.size)] * 2 + [which])
-                bound_u = np.concatenate([np.full(cells.size, -1.0), np.ones(cells.size),
-                                          roots])
-                order = np.lexsort((bound_u, bound_cell))
-                bound_cell, bound_u = bound_cell[order], bound_u[order]
-                antiderivative = np.concatenate(
-                    [coeffs[cells] / np.arange(coeffs.shape[1], 0, -1),
-                     np.zeros((cells.size, 1))], axis=1)
-                primitive = _polyval(antiderivative[bound_cell], bound_u)
-                same = bound_cell[1:] == bound_cell[:-1]
-                pieces = np.abs(np.diff(primitive))[same]
-                split = np.zeros(cells.size)
-                np.add.at(split, bound_cell[1:][same], pieces)
-                per_interval.reshape(-1)[cells] = split * durations.reshape(-1)[cells] / 2
-            out[key] = per_interval.sum(axis=1)
-            continue
-        samples = dense[key].reshape(b, k, m)
-        edges = np.concatenate([samples, np.roll(samples[:, :, 0], -1, axis=1)[:, :, None]],
-                               axis=2)
-        orbit, interval, j = np.nonzero(np.sign(edges[:, :, 1:]) * np.sign(edges[:, :, :-1]) < 0)
-        if orbit.size:
-            if batch.uniform:
-                lo = start[orbit, interval] + j / (m * k)
-                hi = lo + 1 / (m * k)
-            else:
-                lo = start[orbit, interval] + j * widths[orbit, interval] / m
-                hi = lo + widths[orbit, interval] / m
-            floor = 1e-14 * np.max(np.abs(samples), axis=(1, 2))[orbit]
-            # the drag's zero at a velocity reversal, which the solver puts on a mesh point
-            at_reversal = (key == "aero") & ((j == 0) | (j == m - 1))
-            roots = _roots(batch, key, orbit, lo, hi, edges[orbit, interval, j],
-                           edges[orbit, interval, j + 1], floor, at_reversal)
-            # split the intervals at the roots: pieces between consecutive sorted bounds
-            cell = orbit * k + interval
-            cells = np.unique(cell)
-            bound_cell = np.concatenate([cells, cells, cell])
-            ends = start.ravel()[cells] + (1 / k if batch.uniform else widths.ravel()[cells])
-            bound_tau = np.concatenate([start.ravel()[cells], ends, roots])
-            order = np.lexsort((bound_tau, bound_cell))
-            bound_cell, bound_tau = bound_cell[order], bound_tau[order]
-            same = bound_cell[1:] == bound_cell[:-1]
-            piece_cell = bound_cell[1:][same]
-            lo, hi = bound_tau[:-1][same], bound_tau[1:][same]
-            tau = lo[:, None] + (hi - lo)[:, None] * (GAUSS_NODES[None, :] + 1) / 2
-            values = np.abs(batch.evaluate((piece_cell // k)[:, None], tau)[key])
-            pieces = values @ GAUSS_WEIGHTS * (hi - lo) * batch.period[piece_cell // k] / 2
-            split = np.zeros(b * k)
-            np.add.at(split, piece_cell, pieces)
-            per_interval.ravel()[cells] = split[cells]
-        out[key] = per_interval.sum(axis=1)
-    return out
-
-
-def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                      sign_lo: np.ndarray) -> np.ndarray:
-    """A root of each polynomial (row of ``coeffs``, highest power first) in its bracket
-    [lo, hi], given its sign just right of ``lo``: by Newton, kept inside the bracket by
-    bisection, from the bracket's middle."""
-    slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
-    a, b = lo.astype(float), hi.astype(float)
-    u = (a + b) / 2
-    for _ in range(_ROOT_ITERATIONS):
-        g = _polyval(coeffs, u)
-        right = np.sign(g) == sign_lo  # the root is right of u
-        a, b = np.where(right, u, a), np.where(right, b, u)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            newton = u - g / _polyval(slope, u)
-        inside = (newton >= a) & (newton <= b)
-        if inside.all() and np.max(np.abs(newton - u)) < 1e-14:
-            return newton
-        u = np.where(inside, newton, (a + b) / 2)
-    return u
-
-
-def _roots(batch: _Batch, key: str, which, lo, hi, g_lo, g_hi, floor,
-           quadratic) -> np.ndarray:
-    """Roots of ``key`` of orbits ``which`` in the brackets [lo, hi] (normalised time), by
-    the Illinois method, all brackets at once.
-
-    A bracket is done when it is narrower than 1e-8 of a mesh interval or an end's value is
-    below ``floor``: a root misplaced by δ changes ∫|g| by O(g′δ²), 1e-16 of the interval's
-    integral here.  Where ``quadratic`` (bool per bracket), the quantity vanishes like
-    ``u|u|`` (the quadratic drag at a velocity reversal), where regula falsi converges only
-    linearly: there it is solved as ``sign(g) √|g|``, whose root is simple.
-    """
-    def transform(g):
-        return np.where(quadratic, np.sign(g) * np.sqrt(np.abs(g)), g)
-
-    g_lo, g_hi = transform(np.asarray(g_lo, float)), transform(np.asarray(g_hi, float))
-    floor = transform(floor)
-    width = 1e-8 / batch.mesh.intervals
-    side = np.zeros(lo.shape, dtype=int)  # which end moved last: -1 lo, +1 hi
-    for _ in range(60):
-        done = ((hi - lo) < width) | (np.minimum(np.abs(g_lo), np.abs(g_hi)) <= floor)
-        if done.all():
-            break
-        s = np.where(done, lo, (lo * g_hi - hi * g_lo) / (g_hi - g_lo))
-        g_s = np.where(done, g_lo, transform(batch.evaluate(which, s)[key]))
-        moves_hi = (np.sign(g_s) != np.sign(g_lo)) & ~done
-        moves_lo = ~moves_hi & ~done
-        # Illinois: when the same end moves twice running, halve the other end's value
-        g_lo = np.where(moves_hi & (side == 1), g_lo / 2, g_lo)
-        g_hi = np.where(moves_lo & (side == -1), g_hi / 2, g_hi)
-        hi, g_hi = np.where(moves_hi, s, hi), np.where(moves_hi, g_s, g_hi)
-        lo, g_lo = np.where(moves_lo, s, lo), np.where(moves_lo, g_s, g_lo)
-        side = np.where(moves_hi, 1, np.where(moves_lo, -1, side))
-    return np.where(np.abs(g_lo) < np.abs(g_hi), lo, hi)
-
-
-def _polyval(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Each row's polynomial (highest power first) at its own ``u`` (|u| ≤ 1)."""
-    powers = np.asarray(u, dtype=float)[:, None] ** np.arange(coeffs.shape[1] - 1, -1, -1)
-    return np.einsum("nc,nc->n", coeffs, powers)
-
-
-_ROOT_ITERATIONS = 60
-#: Gauss values of one interval @ _GAUSS_FIT = the interpolant's coefficients in u ∈ [-1, 1]
-_GAUSS_FIT = np.linalg.inv(np.vander(GAUSS_NODES)).T
-#: coefficients @ _SAMPLE_POWERS = the interpolant at the samples' u = -1 + 2j/m, j = 0…m
-_SAMPLE_POWERS = np.vander(-1 + 2 * np.arange(SAMPLES_PER_INTERVAL + 1) / SAMPLES_PER_INTERVAL,
-                           GAUSS_NODES.size).T
-
-
 def _phase_lag(reference: np.ndarray, signal: np.ndarray) -> np.ndarray:
     """Phase (rad, in [0, 2π)) by which each row of ``signal``'s first harmonic lags
     ``reference``'s."""
@@ -636,10 +442,10 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
     m = SAMPLES_PER_INTERVAL
     d = batch.on_intervals(np.arange(m) / m)
     gauss = batch.on_intervals((GAUSS_NODES + 1) / 2)
-    plain = _integrals(batch, gauss, d, (), ("power", "drag_power", "damping_power",
-                                             "truncation_power"))
-    absolute = _integrals(batch, gauss, d, ("power", "aero"), (),
-                          smooth=("power",) if batch.analytic else ())
+    plain = period_integrals(batch, gauss, d, (), ("power", "drag_power", "damping_power",
+                                                   "truncation_power"))
+    absolute = period_integrals(batch, gauss, d, ("power", "aero"), (),
+                                smooth=("power",) if batch.analytic else ())
     if not batch.uniform:  # a segmented mesh's peaks and phases from samples uniform in time
         rows = np.array([i for i, o in enumerate(orbits) if not o.mesh.uniform])
         tau = np.arange(batch.mesh.intervals * m) / (batch.mesh.intervals * m)

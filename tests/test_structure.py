@@ -28,6 +28,7 @@ LAYERS = [
     ("flapsim.transient", "flapsim.orbit", "flapsim.meshing", "flapsim.solve",
      "flapsim.floquet"),
     ("flapsim.steady", "flapsim.continuation"),
+    ("flapsim.rectify",),
     ("flapsim.metrics",),
     ("flapsim.studies",),
     ("flapsim.plots", "flapsim.tables", "flapsim.waveform_files"),

@@ -363,20 +363,22 @@ def newton_solve(transcription: Transcription, start, inputs: Inputs, *, border:
     active = np.arange(b)
     with np.errstate(over="ignore", invalid="ignore"):  # a diverging iterate stops
         for iteration in range(max_iter + 1):
-            given = inputs if active.size == b else inputs.take(active)
-            here, moves = (border.inputs(given, lam[active], active) if m else (given, None))
+            # while every orbit iterates, whole arrays (views), not copies by index
+            whole = active.size == b
+            w_a, lam_a = (w, lam) if whole else (w[active], lam[active])
+            given = inputs if whole else inputs.take(active)
+            here, moves = (border.inputs(given, lam_a, active) if m else (given, None))
             values, jacobian, by_force, by_duration = transcription.evaluate(
-                w[active], here.force, here.durations, here.scale, here.p)
-            norm = np.max(np.abs(values.reshape(active.size, -1)), axis=1)
+                w_a, here.force, here.durations, here.scale, here.p)
+            norm = np.abs(values.reshape(active.size, -1)).max(axis=1)
             if m:
-                extra, extra_first, extra_inner, extra_lam = border.equations(
-                    w[active], lam[active], active)
-                norm = np.maximum(norm, np.max(np.abs(extra), axis=1))
+                extra, extra_first, extra_inner, extra_lam = border.equations(w_a, lam_a, active)
+                norm = np.maximum(norm, np.abs(extra).max(axis=1))
             residual[active] = norm
             better = norm < best[active]  # an unconverged orbit returns its best iterate
-            best[active[better]] = norm[better]
-            best_w[active[better]] = w[active[better]]
-            best_lam[active[better]] = lam[active[better]]
+            if better.any():
+                rows = active[better]
+                best[rows], best_w[rows], best_lam[rows] = norm[better], w_a[better], lam_a[better]
             done = norm <= abstol
             status[active[done]] = Status.CONVERGED
             if monodromy and done.any():
@@ -385,11 +387,16 @@ def newton_solve(transcription: Transcription, start, inputs: Inputs, *, border:
             keep = ~done & np.isfinite(norm) & (iteration < max_iter)
             if not keep.any():
                 break
+            every = keep.all()
+
+            def kept(a):
+                return a if every or a is None else a[keep]
+
             if m:
-                columns = _columns(transcription, w[active], here, moves, by_force, by_duration)
+                columns = _columns(transcription, w_a, here, moves, by_force, by_duration)
                 step, d_lam, chain[active[keep]] = bordered_step(
-                    values[keep], jacobian[keep], columns[keep], extra[keep], extra_first[keep],
-                    None if extra_inner is None else extra_inner[keep], extra_lam[keep], nz)
+                    kept(values), kept(jacobian), kept(columns), kept(extra), kept(extra_first),
+                    kept(extra_inner), kept(extra_lam), nz)
                 lam[active[keep]] += d_lam
                 check = getattr(border, "admissible", None)
                 if check is not None:
@@ -399,9 +406,12 @@ def newton_solve(transcription: Transcription, start, inputs: Inputs, *, border:
                         keep[np.nonzero(keep)[0][bad]] = False
                         step, d_lam = step[~bad], d_lam[~bad]
             else:
-                step, chain[active[keep]] = _step(values[keep], jacobian[keep], nz)
+                step, chain[active[keep]] = _step(kept(values), kept(jacobian), nz)
             active = active[keep]  # only those still iterating take a step
-            w[active] += step
+            if active.size == b:
+                w += step
+            else:
+                w[active] += step
             iterations[active] += 1
             if not active.size:
                 break
