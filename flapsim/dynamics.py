@@ -283,7 +283,7 @@ class Model:
 
     @property
     def kink_index(self) -> int:
-        """The entry of z whose sign changes are the drag's kinks (|θ̇|): the thorax velocity
+        """The entry of z whose sign changes are the drag's kinks (``|θ̇|``): the thorax velocity
         ẋ (θ̇ = ẋ/Γ), or θ̇ with the hinge; the mesh puts a point on each reversal of it."""
         return self.n_coordinates + (1 if self.hinge else 0)
 

@@ -73,15 +73,15 @@ class Metrics:
     wingtip_amplitude : float
         Wingtip deflection amplitude, half the peak-to-peak W(L) (m); 0 for rigid wings.
     peak_thorax_velocity : float
-        Largest |dx/dt| of the thorax over the wingbeat (m/s).
+        Largest ``|dx/dt|`` of the thorax over the wingbeat (m/s).
     energy_input : float
         Input energy per wingbeat, ∫|F dx/dt| dt over one period (J).
     peak_power, mean_power : float
         Peak and mean over a wingbeat of the muscle power F dx/dt (W).
     peak_aero_force : float
-        Peak |aerodynamic force|, both wings (N).
+        Peak ``|aerodynamic force|``, both wings (N).
     mean_rectified_aero_force : float
-        Mean of |aerodynamic force| over a wingbeat, both wings (N).
+        Mean of ``|aerodynamic force|`` over a wingbeat, both wings (N).
     potential_energy_max, potential_energy_min : float
         Largest and smallest potential energy, thorax spring and both wings (J).
     thorax_potential_energy_max : float
@@ -97,9 +97,9 @@ class Metrics:
         damping plus the loss factor's equivalent (J); 0 without them.  On a steady state
         the muscle's net work ∮ F ẋ dt is ``dissipated_energy + thorax_damping_energy``.
     energy_balance_residual : float
-        |Net work of all forces over a wingbeat| over the larger of ``energy_input`` and
-        the largest stored energy max(T + U) (dimensionless; the stored energy serves
-        where no energy goes in, as at the wing's own frequency).
+        The magnitude of the net work of all forces over a wingbeat, over the larger of
+        ``energy_input`` and the largest stored energy max(T + U) (dimensionless; the stored
+        energy serves where no energy goes in, as at the wing's own frequency).
     thorax_phase_lag : float
         Phase lag of x behind the muscle force, first harmonic (rad, in [0, 2π)).
     wingtip_phase_lag : float

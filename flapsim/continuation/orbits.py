@@ -167,7 +167,7 @@ class Crossing:
     ----------
     kind : str
         ``"period-doubling"`` (a real multiplier through −1), ``"Neimark-Sacker"`` (a
-        complex pair through |μ| = 1) or ``"fold"`` (a real multiplier through +1).
+        complex pair through ``|μ| = 1``) or ``"fold"`` (a real multiplier through +1).
     value : float
         The parameter where it crosses, by linear interpolation (SI).
     arclength : float

@@ -57,11 +57,11 @@ class Verification:
     target_force : float or None
         The target it must meet (N).
     transient_peak_force : float
-        The largest |F| over the beat (N).
+        The largest ``|F|`` over the beat (N).
     max_force : float or None
         The bound it must meet (N).
     transient_peak_displacement, transient_peak_deflection : float
-        The largest |x| (m) and wingtip |W(L)| (m) over the transient's last beat.
+        The largest ``|x|`` (m) and wingtip ``|W(L)|`` (m) over the transient's last beat.
     max_displacement, max_deflection : float or None
         The bounds they must meet (m).
     largest_multiplier : float
@@ -105,9 +105,9 @@ def verify(solution, *, target_force: float | None = None, max_force: float | No
     target_force : float, optional
         The mean rectified aerodynamic force the transient must reach (N).
     max_force : float, optional
-        The largest |F| allowed (N).
+        The largest ``|F|`` allowed (N).
     max_displacement, max_deflection : float, optional
-        The largest thorax |x| and wingtip |W(L)| allowed (m).
+        The largest thorax ``|x|`` and wingtip ``|W(L)|`` allowed (m).
     tolerance : float
         Relative agreement required of the input energies and the states.
 

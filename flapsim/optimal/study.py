@@ -54,7 +54,7 @@ class DriveOptimum:
     target_force : float
         The mean rectified aerodynamic force required (N).
     max_force : float or None
-        The bound on |F| (N).
+        The bound on ``|F|`` (N).
     verification : Verification
         The re-simulation's findings.
     seconds : float
@@ -165,9 +165,9 @@ def optimize(model: Model, params: Parameters, *, target_force: float,
     free : sequence of Free
         Design parameters made decision variables.
     max_force : float, optional
-        The bound on |F| (N).
+        The bound on ``|F|`` (N).
     max_displacement, max_deflection : float, optional
-        Bounds on |x| and on |W(L)| (m).
+        Bounds on ``|x|`` and on ``|W(L)|`` (m).
     mesh : Mesh, optional
         The NLP's mesh shape (default 40 intervals of degree 5).
     start : Orbit, optional

@@ -47,7 +47,7 @@ class Baseline:
         :class:`~flapsim.steady.Orbit`, :class:`~flapsim.metrics.Metrics` and
         :class:`~flapsim.metrics.Waveforms` (SI).
     peak_thorax_velocity : mapping
-        Largest |ẋ| over the wingbeat, by system (m/s).
+        Largest ``|ẋ|`` over the wingbeat, by system (m/s).
     peak_rigid_rotation_force, peak_elastic_force : float
         FWS: peaks of the two terms of the linearised force (docs/paper-errata.md, item 9),
         both wings: −ρC_D θ̇|θ̇| ∫y²dS and −ρC_D 2|θ̇| q̇ ∫yφ dS (N).
