@@ -103,6 +103,7 @@ def test_reexports_resolve_through_imports(tmp_path, monkeypatch):
                      "scale": ("function", "demo_pkg.alpha")}
     assert [(m.name, m.home) for m in api.members("demo_pkg.beta", modules)] == \
         [("LIMIT", "demo_pkg.alpha")]
+    assert api.summary("demo_pkg.alpha") == "Where things are defined."
     section = "\n".join(api.module_section("demo_pkg.beta", modules))
     assert ".. autodata::" not in section and "~demo_pkg.alpha.LIMIT" in section
 

@@ -17,8 +17,8 @@ import pkgutil
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["EXCLUDED", "GROUPS", "Member", "api_pages", "members", "public_modules",
-           "write_api_pages"]
+__all__ = ["EXCLUDED", "GROUPS", "Member", "api_pages", "members", "module_section",
+           "public_modules", "summary", "write_api_pages"]
 
 #: Modules left out of the reference: the command line (its own page), generated code, and
 #: the ``python -m`` entry points.
@@ -281,10 +281,29 @@ def api_pages(package: str = "flapsim") -> dict[str, str]:
         present = [t for t in group if t in pages]
         if not present:
             continue
-        index += [_underline(title, "-"), ".. toctree::", "   :maxdepth: 1", ""]
+        index += [_underline(title, "-"), ".. toctree::", "   :hidden:", ""]
         index += [f"   {t}" for t in present] + [""]
+        index += [f"- :doc:`{t}` — {summary(t)}" for t in present] + [""]
     pages["index"] = "\n".join(index)
     return pages
+
+
+def summary(module_name: str) -> str:
+    """The first sentence of a module's docstring, on one line (empty without one).
+
+    Parameters
+    ----------
+    module_name : str
+        The module.
+
+    Returns
+    -------
+    str
+    """
+    doc = inspect.getdoc(importlib.import_module(module_name)) or ""
+    paragraph = " ".join(doc.split("\n\n")[0].split())
+    end = paragraph.find(". ")
+    return paragraph if end < 0 else paragraph[:end + 1]
 
 
 def _page_top(package: str, modules: list[str]) -> str:

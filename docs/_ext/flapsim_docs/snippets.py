@@ -176,7 +176,7 @@ def substitutions() -> dict[str, str]:
 
     nodes = {f.name: f.default for f in dataclasses.fields(Assumptions)}["n_quadrature"]
     return {"version": flapsim.__version__,
-            "requires_python": metadata("flapsim")["Requires-Python"],
+            "requires_python": f"`{metadata('flapsim')['Requires-Python']}`",
             "max_modes": str(MAX_MODES),
             "mode_rule_factor": f"{MODE_RULE_FACTOR:g}",
             "default_formulation": f"`{DEFAULT_FORMULATION}`",
