@@ -1,4 +1,4 @@
-"""Integrals over one period of quantities on a collocation orbit, |·| included.
+"""Integrals over one period of quantities on a collocation orbit, absolute values included.
 
 The metrics integrate a quantity ``g`` of the orbit (the muscle power, the aerodynamic force)
 and its absolute value over a wingbeat, by 10-point Gauss quadrature on every mesh interval.
