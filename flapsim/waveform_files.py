@@ -19,7 +19,8 @@ import numpy as np
 from .metrics import WAVEFORMS
 from .provenance import VERSION, comment_lines
 
-__all__ = ["WAVEFORM_FORMATS", "check_waveform_path", "waveform_columns", "write_waveforms"]
+__all__ = ["WAVEFORM_FORMATS", "check_waveform_path", "waveform_columns", "waveforms_csv",
+           "write_waveforms"]
 
 #: File formats by extension.
 WAVEFORM_FORMATS = (".csv", ".nc")
@@ -131,7 +132,23 @@ def write_waveforms(path, runs, *, settings=()) -> Path:
     return path
 
 
-def _write_csv(path: Path, runs, settings) -> None:
+def waveforms_csv(runs, *, settings=()) -> str:
+    """The text of the CSV file :func:`write_waveforms` writes for ``runs`` (for a download
+    that is never a file here: ``flapsim explore``'s).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Waveforms)
+        Each system's name and its signals (SI), sampled at the same times.
+    settings : sequence of (str, str)
+        How they were made, as ``(name, text)``: the comment lines after the column names.
+
+    Returns
+    -------
+    str
+        The column names, the comment lines, then a row per sample, each line ending in a
+        newline.
+    """
     names, data = waveform_columns(runs)
     lines = [",".join(names)]  # first, then the comments (see flapsim.provenance)
     lines += comment_lines("steady wingbeat waveforms", settings,
@@ -139,7 +156,11 @@ def _write_csv(path: Path, runs, settings) -> None:
     rows = zip(*(data[name] for name in names))
     lines.extend(",".join(v if isinstance(v, str) else repr(float(v)) for v in row)
                  for row in rows)
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return "\n".join(lines) + "\n"
+
+
+def _write_csv(path: Path, runs, settings) -> None:
+    path.write_text(waveforms_csv(runs, settings=settings), encoding="utf-8")
 
 
 def _write_netcdf(path: Path, runs, settings) -> None:
