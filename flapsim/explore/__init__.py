@@ -1,0 +1,25 @@
+"""``flapsim explore``: the drive train in the browser, answering as fast as a slider moves.
+
+A Bokeh server app on ``http://127.0.0.1:PORT``: sliders for the physical parameters, the
+frequency and the force; one wingbeat of the rigid (RWS) and flexible (FWS) wings side by
+side and the headline numbers, solved again, warm-started, at every move; a frequency
+response on demand; the parameters as TOML and the wingbeat as CSV to download.
+
+- :mod:`.state`: the design and its orbits, apart from any view (:class:`Explorer`: what a
+  change gives, or the message why there is no orbit);
+- :mod:`.controls`: the sliders, their units, ranges and steps;
+- :mod:`.shown`: the headline numbers as text, and the TOML and CSV downloads;
+- :mod:`.response`: the frequency response, a point at a time;
+- :mod:`.app`: the page (Bokeh models and callbacks);
+- :mod:`.server`: the server, bound to 127.0.0.1.
+
+Only :mod:`.app` and :mod:`.server` import Bokeh; the rest is tested without a browser.
+"""
+
+from .controls import SLIDERS, Control, controls
+from .response import FrequencyResponse
+from .shown import headline, parameters_toml, wingbeat_csv
+from .state import Design, Explorer, Result, SystemResult
+
+__all__ = ["Control", "Design", "Explorer", "FrequencyResponse", "Result", "SLIDERS",
+           "SystemResult", "controls", "headline", "parameters_toml", "wingbeat_csv"]
