@@ -15,7 +15,8 @@ import flapsim
 
 ROOT = Path(flapsim.__file__).resolve().parent
 # parameters → wing modes → model → forcing → transcription → solver → orbit → metrics →
-# studies → report, plots, CLI.  A module may import only from its own layer or below.
+# studies → report, plots, CLI and the browser app.  A module may import only from its own
+# layer or below.
 LAYERS = [
     ("flapsim.options", "flapsim.units", "flapsim.threads", "flapsim.compiled", "flapsim.checks",
      "flapsim.planform", "flapsim.parameters", "flapsim.settings", "flapsim.validity",
@@ -32,7 +33,7 @@ LAYERS = [
     ("flapsim.plots", "flapsim.tables", "flapsim.waveform_files"),
     ("flapsim.optimal",),
     ("flapsim.paper",),
-    ("flapsim.cli",),
+    ("flapsim.cli", "flapsim.explore"),
 ]
 # imports inside a function that go up a layer on purpose: a result's convenience method
 UPWARD_CONVENIENCE = {("flapsim.orbit", "flapsim.metrics"),

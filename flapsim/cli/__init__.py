@@ -7,7 +7,7 @@ import sys
 import warnings
 
 from ..provenance import VERSION
-from . import info, optimize, plot, sensitivity, steady, sweep
+from . import explore, info, optimize, plot, sensitivity, steady, sweep
 from .common import CommandError, Parser
 
 __all__ = ["COMMANDS", "CommandError", "main", "parser"]
@@ -15,7 +15,7 @@ __all__ = ["COMMANDS", "CommandError", "main", "parser"]
 #: what each subcommand runs
 COMMANDS = {"steady": steady.run, "sweep": sweep.sweep, "optimize": optimize.run,
             "reproduce": sweep.reproduce, "plot": plot.run, "modes": info.modes,
-            "params": info.params, "sensitivity": sensitivity.run}
+            "params": info.params, "sensitivity": sensitivity.run, "explore": explore.run}
 
 
 def parser() -> Parser:
@@ -37,6 +37,7 @@ def parser() -> Parser:
     optimize.add_parser(sub)
     plot.add_parser(sub)
     info.add_parsers(sub)
+    explore.add_parser(sub)
     return top
 
 
