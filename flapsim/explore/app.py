@@ -54,8 +54,9 @@ SIGNALS = (("thorax_displacement", "thorax x"),
            ("aero_force", "aero force"))
 #: A solve that takes longer than this (s) shows "solving…" until it is done.
 BUSY_AFTER = 0.15
-#: The page's styles (its Divs' shadow roots take them).
-STYLE = InlineStyleSheet(css="""
+#: The page's styles (its Divs' shadow roots take them, a sheet per page: a Bokeh model
+#: belongs to one document).
+STYLE = ("""
 table.fx { border-collapse: collapse; font-size: 14px; }
 table.fx th, table.fx td { padding: 3px 10px; border-bottom: 1px solid #ddd; text-align: right; }
 table.fx td.label, table.fx th.label { text-align: left; color: #333; }
@@ -80,6 +81,35 @@ link.click();
 link.remove();
 setTimeout(() => URL.revokeObjectURL(link.href), 10000);
 """
+
+# the numbers into the headline's and the status line's cells, in place: a Div given new
+# text is rendered again and BokehJS then lays out the whole page again, every plot's axes
+# measured (some 25 ms a Div on the test machine); text put into a cell is not
+_READOUT_JS = """
+const views = {"": Bokeh.index.find_one(headline), status: Bokeh.index.find_one(status)};
+if (!views[""] || !views.status) { return; }
+const d = cb_obj.data;
+for (let i = 0; i < d.key.length; i++) {
+    const root = views[d.system[i] === "status" ? "status" : ""].shadow_el;
+    if (d.key[i] === "params") {
+        const table = root.querySelector("table");
+        if (table) { table.dataset.params = d.text[i]; }
+        continue;
+    }
+    let selector = `[data-key="${d.key[i]}"]`;
+    if (d.system[i] && d.system[i] !== "status") { selector += `[data-system="${d.system[i]}"]`; }
+    const cell = root.querySelector(selector);
+    if (cell && cell.textContent !== d.text[i]) { cell.textContent = d.text[i]; }
+}
+"""
+def _status(values: dict) -> str:
+    """The status line, the server's times (ms) in cells the readout fills."""
+    cells = [(key, label, values.get(key, "—")) for key, label in (
+        ("solve_ms", "solve"), ("metrics_ms", "metrics and waveforms"), ("server_ms", "in all"),
+        ("update_ms", "page update"))]
+    return "<div class='fx-status'>server: " + ", ".join(
+        f"{label} <span data-key='{key}'>{value}</span> ms" for key, label, value in cells) + \
+        "</div>"
 
 
 def build(doc, explorer: Explorer) -> Page:
@@ -112,6 +142,7 @@ class Page:
 
     def __init__(self, doc, explorer: Explorer):
         self.doc, self.explorer, self.solver = doc, explorer, SOLVER
+        self.style = InlineStyleSheet(css=STYLE)
         self._pending, self._busy, self._quiet, self._request = {}, False, False, 0
         design = explorer.design
         self.controls = {c.name: c for c in controls(design.params)}
@@ -139,7 +170,7 @@ class Page:
                                 placeholder="thorax_loss_factor=0.1", name="set", width=300)
         self.assign.on_change("value", self._assigned)
         help_text = Div(text=f"Without a slider: {html.escape(others)}.", width=300,
-                        stylesheets=[STYLE], css_classes=["fx-help"])
+                        stylesheets=[self.style], css_classes=["fx-help"])
         reset = Button(label="reset to the start", name="reset", width=300)
         reset.on_click(lambda: self.request(reset=True))
         self.download = ColumnDataSource(data=dict(name=[], text=[], kind=[], nonce=[]),
@@ -152,12 +183,18 @@ class Page:
         toml_button.on_click(self._download_toml)
         csv_button.on_click(self._download_csv)
 
-        self.message = Div(text="", visible=False, name="message", stylesheets=[STYLE],
+        self.message = Div(text="", visible=False, name="message", stylesheets=[self.style],
                            width=780)
         self.range_warnings = Div(text="", visible=False, name="range_warnings",
-                                  stylesheets=[STYLE], width=780)
-        self.headline = Div(text="", name="headline", stylesheets=[STYLE], width=780)
-        self.status = Div(text="", name="status", stylesheets=[STYLE], width=780)
+                                  stylesheets=[self.style], width=780)
+        self.headline = Div(text="", name="headline", stylesheets=[self.style], width=780)
+        self.status = Div(text=_status({}), name="status", stylesheets=[self.style], width=780)
+        self.busy = Div(text="<div class='fx-status'>solving…</div>", visible=False,
+                        name="busy", stylesheets=[self.style], width=780)
+        self.readout = ColumnDataSource(data=dict(key=[], system=[], text=[]), name="readout")
+        self.readout.js_on_change("data", CustomJS(
+            args=dict(headline=self.headline, status=self.status), code=_READOUT_JS))
+        self._structure, self._first = None, True
         self._wingbeat_figures()
         self.response = ResponsePanel(self, self.controls["frequency"])
 
@@ -170,8 +207,11 @@ class Page:
                     "side; every move solves the periodic steady state again, warm-started "
                     "from the last one</div>", width=780)
         right = column(title, self.message, self.range_warnings, self.headline, self.status,
+                       self.busy,
                        self.wingbeat, self.response.layout)
         doc.add_root(row(left, right))
+        for source in (self.download, self.readout):  # in no layout: roots of their own
+            doc.add_root(source)
         doc.title = "flapsim explore"
         doc.on_session_destroyed(lambda _context: self.response.stop())
         self.show(explorer.result, {})
@@ -196,6 +236,8 @@ class Page:
                 fig.min_border_left = 70
                 if k == len(SIGNALS) - 1:
                     fig.xaxis.axis_label = "time (ms)"
+                else:  # the time axis is shared: its ticks once, under the last row
+                    fig.xaxis.visible = False
                 figures.append(fig)
             self.figures[system] = figures
             columns.append(column(*figures))
@@ -268,14 +310,22 @@ class Page:
 
     def _solved(self, result: Result, seconds: dict, sync: bool) -> None:
         self._busy = False
-        if sync and not self._pending:  # not while the user is still moving a widget
-            self._sync_widgets(result)
-        self.show(result, seconds)
+        self.doc.hold("combine")  # the page's changes go to the browser as one message
+        try:
+            self.busy.visible = False
+            # a typed value or a reset moves the widgets to the design, if it has an orbit
+            # (else they stay, and the message names the value), and not while the user is
+            # still moving one
+            if sync and result.ok and not self._pending:
+                self._sync_widgets(result)
+            self.show(result, seconds)
+        finally:
+            self.doc.unhold()
         self._submit()
 
     def _show_busy(self, request: int) -> None:
         if self._busy and request == self._request:
-            self.status.text = "<div class='fx-status'>solving…</div>"
+            self.busy.visible = True
 
     def _sync_widgets(self, result: Result) -> None:
         """Widgets to the design (after a reset or a typed assignment moved a value)."""
@@ -319,16 +369,24 @@ class Page:
         self.range_warnings.visible = bool(result.warnings)
         self.range_warnings.text = "<div class='fx-warning'>outside the model's range: " + \
             "<br>".join(html.escape(w) for w in result.warnings) + "</div>"
-        self.headline.text = self._headline(result)
         self.response.moved(design)
+        structure = (result.ok, tuple((s, one.label) for s, one in result.systems.items()),
+                     design.systems)
+        if structure != self._structure:  # new rows or columns: the table itself
+            self._structure = structure
+            self.headline.text = self._headline(result)
         shown = 1e3 * (time.perf_counter() - started)
-        parts = [f"{label} <span data-key='{key}'>{1e3 * value:.1f}</span> ms"
-                 for key, label, value in (
-                     ("solve_ms", "solve", result.seconds.get("solve")),
-                     ("metrics_ms", "metrics and waveforms", result.seconds.get("metrics")),
-                     ("server_ms", "in all", seconds.get("total"))) if value is not None]
-        parts.append(f"page update <span data-key='update_ms'>{shown:.1f}</span> ms")
-        self.status.text = "<div class='fx-status'>server: " + ", ".join(parts) + "</div>"
+        cells = [(key, system or "", text) for (key, system), text in headline(result).items()]
+        cells.append(("params", "", json.dumps(design.params.to_dict())))
+        for key, value in (("solve_ms", result.seconds.get("solve")),
+                           ("metrics_ms", result.seconds.get("metrics")),
+                           ("server_ms", seconds.get("total")), ("update_ms", shown / 1e3)):
+            cells.append((key, "status", "—" if value is None else f"{1e3 * value:.1f}"))
+        key, system, text = zip(*cells)
+        self.readout.data = dict(key=list(key), system=list(system), text=list(text))
+        if self._first:  # the page is not in a browser yet: its status line as text
+            self._first = False
+            self.status.text = _status({k: t for k, s, t in cells if s == "status"})
 
     def _plot(self, result: Result) -> None:
         scales = {}

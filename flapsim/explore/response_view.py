@@ -65,7 +65,7 @@ class ResponsePanel:
         self.source = ColumnDataSource(data={c: [] for c in columns}, name="response")
         self.energy = figure(width=385, height=230, title="input energy per wingbeat",
                              toolbar_location=None, name="response_energy")
-        self.saving = figure(width=385, height=230, title="flexible wing's saving",
+        self.saving = figure(width=385, height=230, title="FWS's saving, 1 − E_FWS/E_RWS",
                              toolbar_location=None, name="response_saving")
         for system in SYSTEMS:
             self.energy.line("frequency", system, source=self.source, color=COLOURS[system],
@@ -77,7 +77,7 @@ class ResponsePanel:
         self.saving.line("frequency", "saving", source=self.source, color="#2ca02c",
                          line_width=2)
         self.saving.scatter("frequency", "saving", source=self.source, size=4, color="#2ca02c")
-        self.saving.yaxis.axis_label = "1 − E_FWS/E_RWS (%)"
+        self.saving.yaxis.axis_label = "saving (%)"
         self.energy.legend.location = "top_right"
         self.energy.legend.label_text_font_size = "10px"
         self.marks = []
@@ -87,10 +87,11 @@ class ResponsePanel:
                         line_color="#888")
             fig.add_layout(mark)
             self.marks.append(mark)
+        self.plots = row(self.energy, self.saving, visible=False)  # drawn once swept
         self.layout = column(Div(text="<b>frequency response</b>"),
                              row(self.range, self.points),
                              row(self.sweep_button, self.stop_button), self.progress,
-                             row(self.energy, self.saving))
+                             self.plots)
 
     def moved(self, design: Design) -> None:
         """The design changed: mark its frequency, and say if the sweep shown is of another.
@@ -125,6 +126,7 @@ class ResponsePanel:
         self._unit = display_scale(energies, "J")
         self.energy.yaxis.axis_label = axis_label("E_in", self._unit[0])
         self._draw(sweep)
+        self.plots.visible = True
         self.sweep_button.disabled, self.stop_button.disabled = True, False
         self.sweep_button.label = "sweeping…"
         self.progress.text = f"sweeping: 0 of {sweep.frequencies.size} points"
