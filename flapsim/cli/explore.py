@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
+from ..explore import ADDRESS, DEFAULT_PORT
 from ..options import AUTO_MODES, MAX_MODES, MODE_RULE_FACTOR
 from .common import (CommandError, add_mesh_options, add_parameter_options, count, mesh_of,
                      mode_count, parameters_of)
 
-__all__ = ["DEFAULT_PORT", "add_parser", "run"]
-
-#: The port unless ``--port`` says otherwise (as :data:`flapsim.explore.server.DEFAULT_PORT`).
-DEFAULT_PORT = 5006
+__all__ = ["add_parser", "run"]
 
 
 def add_parser(sub) -> None:
@@ -29,8 +27,8 @@ def add_parser(sub) -> None:
                    f"(default 1), or auto: the modes below {MODE_RULE_FACTOR:g}x the flapping "
                    f"frequency")
     p.add_argument("--port", type=count(0, 65535), default=DEFAULT_PORT, metavar="N",
-                   help=f"TCP port on 127.0.0.1 (default {DEFAULT_PORT}; 0: any free one, "
-                   f"printed)")
+                   help=f"TCP port on {ADDRESS}, the only address it binds (default "
+                   f"{DEFAULT_PORT}; 0: any free one, printed)")
     p.add_argument("--no-browser", action="store_true",
                    help="do not open the page in the system's browser, only print its address")
 

@@ -16,10 +16,15 @@ response on demand; the parameters as TOML and the wingbeat as CSV to download.
 Only :mod:`.app` and :mod:`.server` import Bokeh; the rest is tested without a browser.
 """
 
-from .controls import SLIDERS, Control, controls
-from .response import FrequencyResponse
-from .shown import headline, parameters_toml, wingbeat_csv
-from .state import Design, Explorer, Result, SystemResult
+#: The address the server binds: the loopback interface only.
+ADDRESS = "127.0.0.1"
+#: The port unless told otherwise (Bokeh's own default).
+DEFAULT_PORT = 5006
 
-__all__ = ["Control", "Design", "Explorer", "FrequencyResponse", "Result", "SLIDERS",
+from .controls import SLIDERS, Control, controls  # noqa: E402
+from .response import FrequencyResponse  # noqa: E402
+from .shown import headline, parameters_toml, wingbeat_csv  # noqa: E402
+from .state import Design, Explorer, Result, SystemResult  # noqa: E402
+
+__all__ = ["ADDRESS", "Control", "DEFAULT_PORT", "Design", "Explorer", "FrequencyResponse", "Result", "SLIDERS",
            "SystemResult", "controls", "headline", "parameters_toml", "wingbeat_csv"]

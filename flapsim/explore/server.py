@@ -20,15 +20,12 @@ from bokeh.server.util import bind_sockets
 from tornado.httpserver import HTTPServer
 from tornado.ioloop import IOLoop
 
+from . import ADDRESS, DEFAULT_PORT
 from .app import SOLVER, build
 from .state import Design, Explorer
 
 __all__ = ["ADDRESS", "DEFAULT_PORT", "Served", "listen", "serve"]
 
-#: The address the server binds: the loopback interface only.
-ADDRESS = "127.0.0.1"
-#: The port unless told otherwise (Bokeh's own default).
-DEFAULT_PORT = 5006
 
 
 class Served:
