@@ -9,6 +9,7 @@ import numpy as np
 from .dynamics import QUANTITIES
 from .floquet import floquet_of
 from .forcing import FourierForce, SineForce, sample_forces
+from .options import FORMULATIONS
 from .orbit import Orbit
 from .parameters import check_integer, format_value
 from .rectify import GAUSS_NODES, SAMPLES_PER_INTERVAL, period_integrals
@@ -444,8 +445,12 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
     gauss = batch.on_intervals((GAUSS_NODES + 1) / 2)
     plain = period_integrals(batch, gauss, d, (), ("power", "drag_power", "damping_power",
                                                    "truncation_power"))
-    absolute = period_integrals(batch, gauss, d, ("power", "aero"), (),
-                                smooth=("power",) if batch.analytic else ())
+    # smooth inside every interval: the power of an analytic force; the aerodynamic force
+    # when the drag is linearised about the rigid rotation (its kinks, at θ̇ = 0, sit on
+    # mesh points), not when it is integrated along the span (|v| v kinks anywhere)
+    smooth = (("power",) if batch.analytic else ()) + (
+        ("aero",) if FORMULATIONS[batch.model.formulation]["drag"] == "linearised" else ())
+    absolute = period_integrals(batch, gauss, d, ("power", "aero"), (), smooth=smooth)
     if not batch.uniform:  # a segmented mesh's peaks and phases from samples uniform in time
         rows = np.array([i for i, o in enumerate(orbits) if not o.mesh.uniform])
         tau = np.arange(batch.mesh.intervals * m) / (batch.mesh.intervals * m)

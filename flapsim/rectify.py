@@ -101,7 +101,8 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
             if d_orbit.size:
                 d_cell = d_orbit * k + d_interval
                 middle = _polynomial_roots(slope[d_cell], lo_of[d_j], lo_of[d_j] + 2 / m,
-                                           np.sign(rate[d_orbit, d_interval, d_j]))
+                                           np.sign(rate[d_orbit, d_interval, d_j]),
+                                           np.zeros(d_j.size))
                 outside = right_of[d_orbit, d_interval, d_j]
                 lobe = np.sign(_polyval(coeffs[d_cell], middle)) == -outside
                 d_orbit, d_interval, d_j = d_orbit[lobe], d_interval[lobe], d_j[lobe]
@@ -114,7 +115,8 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
             if orbit.size:
                 cell = orbit * k + interval
                 cells, which = np.unique(cell, return_inverse=True)
-                roots = _polynomial_roots(coeffs[cell], lo, hi, sign_lo)
+                size = np.max(np.abs(at), axis=(1, 2))[orbit]
+                roots = _polynomial_roots(coeffs[cell], lo, hi, sign_lo, size)
                 # ∫|p| over each interval: |P(u_{n+1}) − P(u_n)| between consecutive bounds
                 bound_cell = np.concatenate([np.arange(cells.size)] * 2 + [which])
                 bound_u = np.concatenate([np.full(cells.size, -1.0), np.ones(cells.size),
@@ -170,23 +172,28 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
 
 
 def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                      sign_lo: np.ndarray) -> np.ndarray:
+                      sign_lo: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """A root of each polynomial (row of ``coeffs``, highest power first) in its bracket
-    [lo, hi], given its sign just right of ``lo``: by Newton, kept inside the bracket by
-    bisection, from the bracket's middle."""
+    [lo, hi], given its sign just right of ``lo``, from the bracket's middle: by Schröder's
+    modified Newton step ``g g′ / (g′² − g g″)``, quadratic at a double root too (the drag's
+    ``u|u|`` at a reversal), kept inside the bracket by bisection; until the step is below
+    1e-14 or the value below 1e-15 of ``scale`` (the quantity's size)."""
     slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+    curvature = slope[:, :-1] * np.arange(slope.shape[1] - 1, 0, -1)
     a, b = lo.astype(float), hi.astype(float)
     u = (a + b) / 2
+    small = 1e-15 * scale
     for _ in range(_ROOT_ITERATIONS):
         g = _polyval(coeffs, u)
         right = np.sign(g) == sign_lo  # the root is right of u
         a, b = np.where(right, u, a), np.where(right, b, u)
+        g1, g2 = _polyval(slope, u), _polyval(curvature, u)
         with np.errstate(divide="ignore", invalid="ignore"):
-            newton = u - g / _polyval(slope, u)
-        inside = (newton >= a) & (newton <= b)
-        if inside.all() and np.max(np.abs(newton - u)) < 1e-14:
-            return newton
-        u = np.where(inside, newton, (a + b) / 2)
+            step = u - g * g1 / (g1 * g1 - g * g2)
+        inside = (step >= a) & (step <= b)
+        if np.all((inside & (np.abs(step - u) < 1e-14)) | (np.abs(g) <= small)):
+            return np.where(inside, step, u)
+        u = np.where(inside, step, (a + b) / 2)
     return u
 
 

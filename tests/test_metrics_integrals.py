@@ -1,7 +1,8 @@
 """The rectified integrals of the metrics (∫|P| dt, the mean |aerodynamic force|) against a
 brute-force quadrature of the same orbit's polynomials: the splitting at the roots (exact
-polynomial integration for the muscle power, root finding on the model for the aerodynamic
-force) must integrate the kinks of |·| to rounding."""
+integration of the interpolant where the quantity is smooth inside the intervals, root finding
+on the model for the exact formulation's aerodynamic force) must integrate the kinks of |·| to
+rounding."""
 
 import numpy as np
 import pytest
@@ -32,7 +33,9 @@ def _brute_force(orbit):
     # the force's zero 0.12 of an interval after the top reversal: a lobe of negative power
     # between two samples of one sign (missed before: E_in 1e-7 low)
     (0, "paper", 22.5), (0, "exact", 22.5),
-    (1, "paper", 25.0), (1, "paper", 15.0), (2, "exact", 15.0), (2, "exact", 35.0)])
+    (1, "paper", 25.0), (1, "paper", 15.0),
+    (1, "paper", 35.0),  # the aerodynamic force's mean was 1.8e-9 low here before
+    (2, "exact", 15.0), (2, "exact", 35.0)])
 def test_rectified_integrals_match_brute_force(n_modes, formulation, frequency):
     orbit = steady_state(flapsim.model(n_modes, formulation),
                          flapsim.hawkmoth().replace(frequency=frequency))
