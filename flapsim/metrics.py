@@ -484,12 +484,26 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
         wingtip_phase_lag=_phase_lag(d["x"], d["tip"]) if model.n_modes else
         np.full(len(batch), np.nan),
     )
-    stability = floquet_of(orbits)
+    largest = _largest_multipliers(orbits)
     return [Metrics(**{name: float(values[i]) for name, values in columns.items()},
                     natural_frequencies=[float(f) for f in model.natural_frequencies(o.params)],
                     youngs_modulus=model.youngs_modulus(o.params),
-                    largest_multiplier=f.largest, stable=f.stable)
-            for i, (o, f) in enumerate(zip(orbits, stability))]
+                    largest_multiplier=float(mu), stable=bool(mu < 1))
+            for i, (o, mu) in enumerate(zip(orbits, largest))]
+
+
+def _largest_multipliers(orbits) -> np.ndarray:
+    """Each orbit's largest Floquet multiplier |μ|: from the monodromy matrix its solver
+    formed from Newton's last Jacobian (a sweep's orbits), else by :func:`floquet_of`."""
+    out = np.empty(len(orbits))
+    formed = [i for i, o in enumerate(orbits) if o.monodromy is not None]
+    if formed:
+        mu = np.linalg.eigvals(np.stack([orbits[i].monodromy for i in formed]))
+        out[formed] = np.abs(mu).max(axis=1)
+    rest = [i for i, o in enumerate(orbits) if o.monodromy is None]
+    if rest:
+        out[rest] = [f.largest for f in floquet_of([orbits[i] for i in rest])]
+    return out
 
 
 def _check_orbit(value, name: str) -> None:

@@ -116,7 +116,7 @@ def solve_point(model, params, previous, forcing=None, status=None, mesh=None):
     if previous is not None and status != _steady.Status.REJECTED:
         try:
             return _steady.steady_state(model, params, forcing=forcing, warm=previous,
-                                        fallback=False)
+                                        fallback=False, monodromy=True)
         except RuntimeError:  # SteadyStateError, or CasADi giving up
             pass
         f0, f1 = previous.params.frequency, params.frequency
@@ -129,11 +129,11 @@ def solve_point(model, params, previous, forcing=None, status=None, mesh=None):
                     orbit = _steady.steady_state(model, step, forcing=forcing, warm=orbit,
                                                  fallback=False)
                 return _steady.steady_state(model, params, forcing=forcing, warm=orbit,
-                                            fallback=False)
+                                            fallback=False, monodromy=True)
             except RuntimeError:
                 continue
     return _steady.steady_state(model, params, forcing=forcing, warm=previous,
-                                mesh=mesh if previous is None else None)
+                                mesh=mesh if previous is None else None, monodromy=True)
 
 
 def describe_failure(error: BaseException) -> str:
@@ -281,9 +281,11 @@ def _lockstep(model, pending, history, forcing, mesh) -> dict:
     warm = [(r, index, params) for r, index, params in pending if history[r]]
     starts = [_steady.extrapolate(history[r], params) for r, _, params in warm]
     forcings = None if forcing is None else [forcing] * len(warm)
+    # the monodromy matrix from Newton's last Jacobian: the metrics' stability without
+    # linearising the orbit again
     solved = dict(zip([r for r, _, _ in warm], _steady.solve_many(
         model, [params for _, _, params in warm], [m for m, _ in starts],
-        [z for _, z in starts], forcings=forcings))) if warm else {}
+        [z for _, z in starts], forcings=forcings, monodromy=True))) if warm else {}
     out = {}
     for r, index, params in pending:
         solution = solved.get(r)
