@@ -166,11 +166,12 @@ def wing_for(params: Parameters, *, n_modes: int, n_elements: int = 100) -> Wing
     check_parameters(params)
     n_elements = check_integer(n_elements, "n_elements", 1)
     n_modes = check_integer(n_modes, "n_modes", 0, 2 * n_elements)
+    computed = max(n_modes, 1)  # rigid wings share the one-mode wing's cache entry
     try:
-        return _wing(*_wing_inputs(params), n_modes, n_elements)
+        return _wing(*_wing_inputs(params), computed, n_elements)
     except _BREAKDOWN as error:
         raise _wing_error(params, error, lambda p: _wing.__wrapped__(
-            *_wing_inputs(p), n_modes, n_elements)) from None
+            *_wing_inputs(p), computed, n_elements)) from None
 
 
 @functools.cache
