@@ -104,7 +104,16 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
                                            np.sign(rate[d_orbit, d_interval, d_j]),
                                            np.zeros(d_j.size))
                 outside = right_of[d_orbit, d_interval, d_j]
-                lobe = np.sign(_polyval(coeffs[d_cell], middle)) == -outside
+                depth = _polyval(coeffs[d_cell], middle)
+                # the lobe's area ≈ (2/3) depth × width, width ≈ 2 √(2 |depth| / |p″|): one
+                # below 1e-16 of the quantity's size changes nothing (the interpolant's
+                # ripple where the drag's kink lies a rounding off the mesh point)
+                bend = np.abs(_polyval(slope[d_cell][:, :-1] * np.arange(
+                    slope.shape[1] - 1, 0, -1), middle))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    area = np.abs(depth) * np.sqrt(8 * np.abs(depth) / bend) * 2 / 3
+                lobe = (np.sign(depth) == -outside) & ~(
+                    area <= 1e-16 * np.max(np.abs(at), axis=(1, 2))[d_orbit])
                 d_orbit, d_interval, d_j = d_orbit[lobe], d_interval[lobe], d_j[lobe]
                 middle, outside = middle[lobe], outside[lobe]
                 orbit = np.concatenate([orbit, d_orbit, d_orbit])
