@@ -23,6 +23,7 @@ distributed = pytest.importorskip("distributed")
 from flapsim.cli import main  # noqa: E402
 from flapsim.studies import Axis, SchedulerError, SweepInterrupted, parse_axis, sweep  # noqa: E402
 from flapsim.studies import cluster as cluster_module  # noqa: E402
+from solver_trace import UNTRACE, trace_source  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
                                 reason="kills processes by PID and reads /proc")
@@ -33,45 +34,6 @@ AXES = [Axis("force_amplitude", AMPLITUDES), parse_axis(FREQUENCIES)]
 POINTS = len(AMPLITUDES) * 41 * 2
 ARGS = ["sweep", "--vary", "force_amplitude=" + ",".join(map(str, AMPLITUDES)), "--vary",
         FREQUENCIES, "--both", "--no-progress"]
-
-# patches the solvers of a worker process to note every point they are called for (the
-# top-level calls of the batched Newton and of steady_state), as tests/test_sweep_interrupt.py
-# does in the sweep's own processes; run with client.run(exec, ...)
-TRACE = """
-from flapsim import steady
-log, depth = {log!r}, [0]
-originals = steady.solve_many, steady.steady_state
-steady.flapsim_test_originals = originals
-
-def note(model, params_list):
-    if depth[0] == 0:
-        with open(log, "a") as f:
-            f.write("".join(f"{{model.n_modes}} {{p.force_amplitude!r}} {{p.frequency!r}}\\n"
-                            for p in params_list))
-
-def solve_many(model, params_list, *args, **kwargs):
-    note(model, params_list)
-    depth[0] += 1
-    try:
-        return originals[0](model, params_list, *args, **kwargs)
-    finally:
-        depth[0] -= 1
-
-def steady_state(model, params, **kwargs):
-    note(model, [params])
-    depth[0] += 1
-    try:
-        return originals[1](model, params, **kwargs)
-    finally:
-        depth[0] -= 1
-
-steady.solve_many, steady.steady_state = solve_many, steady_state
-"""
-UNTRACE = """
-from flapsim import steady
-steady.solve_many, steady.steady_state = steady.flapsim_test_originals
-"""
-
 
 @pytest.fixture(scope="module")
 def cluster():
@@ -210,7 +172,7 @@ def test_the_client_killed_and_the_sweep_resumed(cluster, reference, tmp_path):
     # the dead client's segments are dropped; let those already running finish first
     wait_for(lambda: not any(client.run(lambda dask_worker: len(dask_worker.state.executing))
                              .values()), 60, "the workers to be idle")
-    client.run(exec, TRACE.format(log=str(log)), {})
+    client.run(exec, trace_source(repr(str(log))), {})
     try:
         resumed = subprocess.run(command, env=env, capture_output=True, text=True,
                                  timeout=300)

@@ -19,6 +19,7 @@ import xarray as xr
 
 from flapsim.studies import Axis, SweepInterrupted, execute, parse_axis, sweep
 from flapsim.studies import store as store_module
+from solver_trace import trace_source
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
                                 reason="finds processes through /proc")
@@ -33,39 +34,8 @@ POINTS = len(AMPLITUDES) * 41 * 2
 
 # the flapsim command, noting every point a solver is called for (in whichever process):
 # the top-level calls of the batched Newton and of steady_state, not the calls inside them
-TRACED = """
-import os, sys
-from flapsim import steady
-from flapsim.cli import main
-
-log, depth = sys.argv[1], [0]
-originals = steady.solve_many, steady.steady_state
-
-def note(model, params_list):
-    if depth[0] == 0:
-        with open(log, "a") as f:
-            f.write("".join(f"{model.n_modes} {p.force_amplitude!r} {p.frequency!r}\\n"
-                            for p in params_list))
-
-def solve_many(model, params_list, *args, **kwargs):
-    note(model, params_list)
-    depth[0] += 1
-    try:
-        return originals[0](model, params_list, *args, **kwargs)
-    finally:
-        depth[0] -= 1
-
-def steady_state(model, params, **kwargs):
-    note(model, [params])
-    depth[0] += 1
-    try:
-        return originals[1](model, params, **kwargs)
-    finally:
-        depth[0] -= 1
-
-steady.solve_many, steady.steady_state = solve_many, steady_state
-sys.exit(main(sys.argv[2:]))
-"""
+TRACED = ("import sys\n" + trace_source("sys.argv[1]")
+          + "from flapsim.cli import main\nsys.exit(main(sys.argv[2:]))\n")
 
 
 def traced(log, out, *, session=True):
