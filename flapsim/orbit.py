@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .collocation.mesh import Mesh
+from .collocation.mesh import Mesh, row_derivatives, row_values
 from .compiled import Batched
 from .dynamics import Model
 from .dynamics import QUANTITIES
@@ -317,22 +317,14 @@ def velocity_reversals(points: np.ndarray, mesh: Mesh, model: Model, *,
         return np.array([]), np.array([], dtype=bool)
     # Newton on each interval's polynomial, all at once, from the linear interpolation
     coeffs = velocity[i] @ mesh.polynomials  # (n, degree + 1), highest power first
-    slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+    slope = row_derivatives(coeffs)
     s_points = np.append(mesh.points, 1.0)
     lo, hi = s_points[j], s_points[j + 1]
     s = lo + (hi - lo) * ends[i, j] / (ends[i, j] - ends[i, j + 1])
     for _ in range(8):
-        step = _horner(coeffs, s) / _horner(slope, s)
+        step = row_values(coeffs, s) / row_values(slope, s)
         s = np.clip(s - step, lo, hi)
         if np.all(np.abs(step) < 1e-14):
             break
     local = s / mesh.intervals if mesh.uniform else s * mesh.widths[i]
     return np.mod(mesh.times[i, 0] + local, 1.0), down[i, j]
-
-
-def _horner(coeffs: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Each row's polynomial (highest power first) at its own ``s``."""
-    value = np.zeros_like(s)
-    for column in coeffs.T:
-        value = value * s + column
-    return value

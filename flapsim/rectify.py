@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .collocation.mesh import row_derivatives, row_values
+
 __all__ = ["GAUSS_NODES", "GAUSS_WEIGHTS", "SAMPLES_PER_INTERVAL", "period_integrals"]
 
 #: Uniform samples per mesh interval that bracket the roots (and give the peaks).
@@ -78,7 +80,7 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
         per_interval = np.abs(values) @ GAUSS_WEIGHTS * durations / 2
         if key in smooth:  # (einsum, not BLAS: each row's rounding its own, as above)
             coeffs = np.einsum("nc,cd->nd", values.reshape(b * k, -1), _GAUSS_FIT)  # u ∈ [-1, 1]
-            slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+            slope = row_derivatives(coeffs)
             at = np.einsum("nc,cj->nj", coeffs, _SAMPLE_POWERS).reshape(b, k, m + 1)
             rate = np.einsum("nc,cj->nj", slope, _SAMPLE_POWERS[1:]).reshape(b, k, m + 1)
             # the sign just right and just left of each sample; at a zero (a velocity
@@ -104,12 +106,11 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
                                            np.sign(rate[d_orbit, d_interval, d_j]),
                                            np.zeros(d_j.size))
                 outside = right_of[d_orbit, d_interval, d_j]
-                depth = _polyval(coeffs[d_cell], middle)
+                depth = row_values(coeffs[d_cell], middle)
                 # the lobe's area ≈ (2/3) depth × width, width ≈ 2 √(2 |depth| / |p″|): one
                 # below 1e-16 of the quantity's size changes nothing (the interpolant's
                 # ripple where the drag's kink lies a rounding off the mesh point)
-                bend = np.abs(_polyval(slope[d_cell][:, :-1] * np.arange(
-                    slope.shape[1] - 1, 0, -1), middle))
+                bend = np.abs(row_values(row_derivatives(slope[d_cell]), middle))
                 with np.errstate(divide="ignore", invalid="ignore"):
                     area = np.abs(depth) * np.sqrt(8 * np.abs(depth) / bend) * 2 / 3
                 lobe = (np.sign(depth) == -outside) & ~(
@@ -135,7 +136,7 @@ def period_integrals(batch, gauss: dict, dense: dict, keys_abs, keys_plain,
                 antiderivative = np.concatenate(
                     [coeffs[cells] / np.arange(coeffs.shape[1], 0, -1),
                      np.zeros((cells.size, 1))], axis=1)
-                primitive = _polyval(antiderivative[bound_cell], bound_u)
+                primitive = row_values(antiderivative[bound_cell], bound_u)
                 same = bound_cell[1:] == bound_cell[:-1]
                 pieces = np.abs(np.diff(primitive))[same]
                 split = np.zeros(cells.size)
@@ -187,16 +188,16 @@ def _polynomial_roots(coeffs: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     modified Newton step ``g g′ / (g′² − g g″)``, quadratic at a double root too (the drag's
     ``u|u|`` at a reversal), kept inside the bracket by bisection; until the step is below
     1e-14 or the value below 1e-15 of ``scale`` (the quantity's size)."""
-    slope = coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
-    curvature = slope[:, :-1] * np.arange(slope.shape[1] - 1, 0, -1)
+    slope = row_derivatives(coeffs)
+    curvature = row_derivatives(slope)
     a, b = lo.astype(float), hi.astype(float)
     u = (a + b) / 2
     small = 1e-15 * scale
     for _ in range(_ROOT_ITERATIONS):
-        g = _polyval(coeffs, u)
+        g = row_values(coeffs, u)
         right = np.sign(g) == sign_lo  # the root is right of u
         a, b = np.where(right, u, a), np.where(right, b, u)
-        g1, g2 = _polyval(slope, u), _polyval(curvature, u)
+        g1, g2 = row_values(slope, u), row_values(curvature, u)
         with np.errstate(divide="ignore", invalid="ignore"):
             step = u - g * g1 / (g1 * g1 - g * g2)
         inside = (step >= a) & (step <= b)
@@ -239,12 +240,6 @@ def _roots(batch, key: str, which, lo, hi, g_lo, g_hi, floor,
         lo, g_lo = np.where(moves_lo, s, lo), np.where(moves_lo, g_s, g_lo)
         side = np.where(moves_hi, 1, np.where(moves_lo, -1, side))
     return np.where(np.abs(g_lo) < np.abs(g_hi), lo, hi)
-
-
-def _polyval(coeffs: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """Each row's polynomial (highest power first) at its own ``u`` (|u| ≤ 1)."""
-    powers = np.asarray(u, dtype=float)[:, None] ** np.arange(coeffs.shape[1] - 1, -1, -1)
-    return np.einsum("nc,nc->n", coeffs, powers)
 
 
 _ROOT_ITERATIONS = 60

@@ -18,7 +18,7 @@ import numpy as np
 from ..options import SCHEMES
 from ..parameters import check_integer
 
-__all__ = ["Mesh"]
+__all__ = ["Mesh", "row_derivatives", "row_values"]
 
 
 @dataclass(frozen=True)
@@ -322,3 +322,41 @@ def _derivative_matrix(degree: int, scheme: str) -> np.ndarray:
     pts = _points(degree, scheme)
     rows = _polynomials(degree, scheme)
     return np.array([np.polyval(np.polyder(row), pts) for row in rows]).T[1:]
+
+
+def row_values(coeffs: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Each row's polynomial at its own point, by Horner's rule.
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (n, degree + 1)
+        Power-series coefficients, highest power first (as :attr:`Mesh.polynomials` gives
+        them), in the unit of the values.
+    s : ndarray, shape (n,)
+        The points (the polynomials' own variable, dimensionless).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    value = np.zeros(np.shape(s))
+    for column in np.asarray(coeffs).T:
+        value = value * s + column
+    return value
+
+
+def row_derivatives(coeffs: np.ndarray) -> np.ndarray:
+    """The coefficients of each row's derivative, highest power first.
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (n, degree + 1)
+        Power-series coefficients, highest power first.
+
+    Returns
+    -------
+    ndarray, shape (n, degree)
+        Per unit of the polynomials' variable.
+    """
+    coeffs = np.asarray(coeffs)
+    return coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
