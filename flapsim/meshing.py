@@ -28,8 +28,8 @@ ALIGNMENT = 1e-3  # intervals; a mesh point this close to the reversal costs E_i
 # intervals: a reversal farther than this from every mesh point gets a segmented mesh (a
 # symmetric stroke's second reversal sits within ALIGNMENT of one when the first does)
 SEGMENTATION = 10 * ALIGNMENT
-# along a continuation, the secant through the last two orbits; quadratic (2) saves only 6 %
-# of the Newton iterations of the Section 3.4 study and costs a third resampling
+# along a continuation, the secant through the last two orbits; quadratic (2) saves only 5 %
+# of the Newton iterations of the Section 3.4 study (3,911 against 4,101 for 1,977 solves)
 EXTRAPOLATION_ORDER = 1
 
 
@@ -206,8 +206,36 @@ def extrapolate(history, params: Parameters, *, mesh: Mesh | None = None,
                 mesh_distance(target, last.mesh) < ALIGNMENT:
             target = last.mesh  # already aligned: keep its force samples, Newton starts solved
         mesh = target
+        start = _from_reversal(used, weights, mesh, reversal)
+        if start is not None:
+            return mesh, start
     start = sum(w * o.resample(mesh) for w, o in zip(weights, used))
     return mesh, start
+
+
+def _from_reversal(used, weights, mesh: Mesh, reversal: float) -> np.ndarray | None:
+    """The extrapolated states on ``mesh`` (uniform, a point on ``reversal``), point by
+    point counted from each orbit's own reversal; None unless every orbit is on a uniform
+    mesh of that shape with a point within :data:`ALIGNMENT` of its reversal.
+
+    Counting from the reversal, the points of successive orbits are at the same phase of the
+    stroke, so the states move smoothly with frequency there and nothing is interpolated.
+    Resampling instead puts a new interval across an old mesh point, where a collocation
+    polynomial's derivative jumps and the flexible wing's modal velocity has a kink: a
+    secant through resampled orbits started the flexible wing's Newton 10-25x farther off than
+    the newest orbit alone (scaled residual ~1e-1), and took 3-4 iterations instead of 2.
+    """
+    k = mesh.intervals
+    rolled = []
+    for orbit in used:
+        if not (orbit.mesh.uniform and same_grid(orbit.mesh, mesh)):
+            return None
+        at = (orbit.velocity_reversal - orbit.mesh.offset) * k
+        if abs(at - round(at)) >= ALIGNMENT:
+            return None
+        rolled.append(np.roll(orbit.points, -(int(round(at)) % k), axis=0))
+    at = int(round((reversal - mesh.offset) * k)) % k
+    return np.roll(sum(w * z for w, z in zip(weights, rolled)), at, axis=0)
 
 
 def weights_for(used, params: Parameters) -> list[float]:

@@ -5,7 +5,9 @@ import pytest
 
 import flapsim
 from flapsim.collocation import Mesh
-from flapsim.steady import SteadyStateError, steady_state
+from flapsim.meshing import extrapolate, mesh_distance
+from flapsim.solve import state_scale
+from flapsim.steady import SteadyStateError, solve_many, steady_state
 from flapsim.transient import simulate
 
 # the independent recomputation of the baseline (docs/paper-errata.md, "An independent
@@ -102,6 +104,35 @@ def test_warm_start_matches_cold(orbits, hawkmoth):
     warm = steady_state(model, hawkmoth, warm=near)
     assert warm.metrics().energy_input == pytest.approx(
         orbits["paper", 1].metrics().energy_input, rel=1e-9)
+
+
+@pytest.mark.parametrize("n_modes", [0, 1])
+def test_the_secant_start_counts_points_from_the_reversal(hawkmoth, n_modes):
+    """Along a frequency continuation the secant through two orbits, taken point by point
+    from each one's velocity reversal, starts Newton nearer the next orbit than the newest
+    orbit alone does, and it converges in 2 iterations.  (Resampled onto the new mesh, the
+    flexible wing's secant started 5x farther off than the newest orbit and took 3-4.)"""
+    model = flapsim.model(n_modes, "paper")
+    older, newer, target = (steady_state(model, hawkmoth.replace(frequency=f))
+                            for f in (20.0, 20.25, 20.5))
+    scale = state_scale(model, target.params)
+
+    def from_reversal(mesh, points, reversal):  # the points counted from the reversal
+        return np.roll(points, -round((reversal - mesh.offset) * mesh.intervals), axis=0)
+
+    def error(mesh, start, reversal):
+        return np.abs((from_reversal(mesh, start, reversal) - from_reversal(
+            target.mesh, target.points, target.velocity_reversal)) / scale).max()
+
+    secant = extrapolate([older, newer], target.params)
+    alone = extrapolate([newer], target.params)
+    assert mesh_distance(secant[0], target.mesh) < 0.01  # a point on the coming reversal
+    assert error(*secant, 2 * newer.velocity_reversal - older.velocity_reversal) < \
+        0.2 * error(*alone, newer.velocity_reversal)
+    (solution,) = solve_many(model, [target.params], [secant[0]], [secant[1]])
+    assert solution.ok and solution.iterations <= 2
+    assert solution.orbit.metrics().energy_input == pytest.approx(
+        target.metrics().energy_input, rel=1e-9)
 
 
 def test_non_convergence_raises_with_residual(hawkmoth):
