@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -182,8 +183,11 @@ class Parameters:
     hinge_damping: float = 0.0
 
     def __post_init__(self) -> None:
-        for field in dataclasses.fields(self):
-            name = field.name
+        self._validate(_NAMES)
+
+    def _validate(self, names) -> None:
+        """Check and store (as float) the values of ``names``, then the planform's rules."""
+        for name in names:
             value = getattr(self, name)
             if name == "hinge_stiffness" and isinstance(value, float) and value == math.inf:
                 value = None  # an infinitely stiff hinge is the static transmission
@@ -232,7 +236,12 @@ class Parameters:
             On an unknown name or an invalid value.
         """
         _check_names(changes)
-        return dataclasses.replace(self, **changes)
+        # the other values were checked when self was made: check only the changed ones
+        # (a sweep makes a Parameters per point, and checking all 19 took half its cost)
+        copy = object.__new__(type(self))
+        object.__setattr__(copy, "__dict__", {**self.__dict__, **changes})
+        copy._validate(changes)
+        return copy
 
     @classmethod
     def from_dict(cls, values: Mapping[str, float | None]) -> Parameters:
@@ -567,6 +576,7 @@ def farthest_from_default(params: Parameters, names: Iterable[str] | None = None
 # -- helpers ----------------------------------------------------------------
 
 
+@functools.lru_cache(maxsize=None)
 def _expected(name: str) -> str:
     unit = UNITS[name] if UNITS[name] != "1" else "dimensionless"
     prefix = "None, inf or " if name == "hinge_stiffness" else \
