@@ -185,7 +185,7 @@ class Parameters:
     def __post_init__(self) -> None:
         self._validate(_NAMES)
 
-    def _validate(self, names) -> None:
+    def _validate(self, names) -> Parameters:
         """Check and store (as float) the values of ``names``, then the planform's rules."""
         for name in names:
             value = getattr(self, name)
@@ -209,6 +209,7 @@ class Parameters:
                         f"{name} = {getattr(self, name):g} and {PLANFORM} both shape the "
                         f"wing: expected {name} = 1 with a {PLANFORM} table (put the taper "
                         f"in the table)")
+        return self
 
     # -- construction -----------------------------------------------------
 
@@ -236,12 +237,10 @@ class Parameters:
             On an unknown name or an invalid value.
         """
         _check_names(changes)
-        # the other values were checked when self was made: check only the changed ones
-        # (a sweep makes a Parameters per point, and checking all 19 took half its cost)
+        # the others were checked when self was made (checking all was half a sweep's cost)
         copy = object.__new__(type(self))
         object.__setattr__(copy, "__dict__", {**self.__dict__, **changes})
-        copy._validate(changes)
-        return copy
+        return copy._validate(changes)
 
     @classmethod
     def from_dict(cls, values: Mapping[str, float | None]) -> Parameters:
@@ -281,10 +280,7 @@ class Parameters:
         dict[str, float]
         """
         values: dict[str, float | dict] = {
-            name: float(value)
-            for name in _SPEC
-            if (value := getattr(self, name)) is not None
-        }
+            name: float(value) for name in _SPEC if (value := getattr(self, name)) is not None}
         if self.wing_planform is not None:
             values[PLANFORM] = self.wing_planform.to_dict()
         return values
@@ -589,8 +585,7 @@ def _checked(name: str, value: object) -> float:
     """Return `value` as float, or raise if it is not a finite number > 0 (>= 0 for the
     :data:`NONNEGATIVE` ones)."""
     if name in NONNEGATIVE:
-        return check_real(value, name, "", _expected(name),
-                          lambda x: math.isfinite(x) and x >= 0)
+        return check_real(value, name, "", _expected(name), lambda x: math.isfinite(x) and x >= 0)
     if name == "hinge_stiffness":  # inf: the static transmission
         return check_real(value, name, "", _expected(name), lambda x: x > 0)
     return check_real(value, name, "", _expected(name), lambda x: math.isfinite(x) and x > 0)
@@ -602,6 +597,4 @@ def _check_names(names: Iterable[str]) -> None:
         if name not in _NAMES:
             close = difflib.get_close_matches(str(name), _NAMES, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else "."
-            raise ParameterError(
-                f"unknown parameter {name!r}{hint} Known: {', '.join(_NAMES)}"
-            )
+            raise ParameterError(f"unknown parameter {name!r}{hint} Known: {', '.join(_NAMES)}")
