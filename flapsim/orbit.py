@@ -51,6 +51,10 @@ class Orbit:
         The discrete monodromy matrix of the linearisation about the orbit, over one period,
         in SI states; its eigenvalues approximate the Floquet multipliers.  None when the
         solver did not form it.
+    predecessor : Orbit, optional
+        The orbit :func:`~flapsim.steady.steady_state` started this one from, when the two
+        differ in frequency alone (its own predecessor dropped); a warm start from this orbit
+        then extrapolates through both.  Not part of :meth:`to_dict`.
     """
 
     model: Model
@@ -62,6 +66,7 @@ class Orbit:
     forcing: Forcing = field(default_factory=SineForce)
     velocity_reversal: float | None = None
     monodromy: np.ndarray | None = None
+    predecessor: Orbit | None = field(default=None, repr=False)
 
     def __post_init__(self):
         if self.velocity_reversal is None:

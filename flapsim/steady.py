@@ -131,7 +131,8 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
     attempts, candidate = [], None
     for level, grid in enumerate(_refinements(mesh, max_intervals if fallback else 0)):
         if level == 0 and warm is not None:
-            start_mesh, start = extrapolate([warm], params, mesh=grid, align=align)
+            start_mesh, start = extrapolate(_history(warm, params, forcing), params, mesh=grid,
+                                            align=align)
             how = "warm start"
         elif candidate is not None:  # the coarser mesh's rejected orbit, resampled
             start_mesh, start = extrapolate([candidate], params, mesh=grid, align=align)
@@ -143,7 +144,7 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
         attempts.append((grid, how, solution))
         candidate = found or candidate
         if solution.ok:
-            return solution.orbit
+            return _continued(solution.orbit, warm if level == 0 else None)
         if not fallback:
             break
         if solution.status == Status.REJECTED:
@@ -159,6 +160,31 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
                 break
     raise _failure(model, params, forcing, attempts, tolerance, energy_tolerance,
                    max_intervals, fallback)
+
+
+def _history(warm: Orbit, params: Parameters, forcing) -> list[Orbit]:
+    """The orbits to extrapolate from: ``warm``, after its predecessor when the three differ
+    in frequency alone (a user's loop over frequency gets the continuation's secant, and
+    Newton takes 2 iterations instead of 3)."""
+    before = warm.predecessor
+    if before is None or (forcing is not warm.forcing and forcing != warm.forcing) \
+            or not _frequency_apart(warm, params):
+        return [warm]
+    return [before, warm]
+
+
+def _continued(orbit: Orbit, warm: Orbit | None) -> Orbit:
+    """``orbit``, remembering ``warm`` (without its own predecessor) as its predecessor when
+    the two differ in frequency alone."""
+    if warm is None or warm.forcing != orbit.forcing or warm.model is not orbit.model \
+            or not _frequency_apart(warm, orbit.params):
+        return orbit
+    return dataclasses.replace(orbit, predecessor=dataclasses.replace(warm, predecessor=None))
+
+
+def _frequency_apart(orbit: Orbit, params: Parameters) -> bool:
+    return params.frequency != orbit.params.frequency and \
+        params.replace(frequency=orbit.params.frequency) == orbit.params
 
 
 def _refinements(mesh: Mesh, max_intervals: int):

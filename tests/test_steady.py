@@ -1,5 +1,7 @@
 """The periodic steady state: the published baseline, energy balance, CVODES, convergence."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -133,6 +135,29 @@ def test_the_secant_start_counts_points_from_the_reversal(hawkmoth, n_modes):
     assert solution.ok and solution.iterations <= 2
     assert solution.orbit.metrics().energy_input == pytest.approx(
         target.metrics().energy_input, rel=1e-9)
+
+
+def test_a_loop_over_frequency_extrapolates_through_the_orbit_before(hawkmoth):
+    """``steady_state(..., warm=previous)`` in a loop over frequency: each orbit remembers the
+    one it started from, the next start is their secant, and Newton takes 2 iterations
+    instead of the newest orbit alone's 3, for the same orbits; a change of any other
+    parameter forgets it."""
+    model = flapsim.model(1, "paper")
+    previous = steady_state(model, hawkmoth.replace(frequency=20.0))
+    assert previous.predecessor is None
+    for frequency in (20.25, 20.5, 20.75):
+        orbit = steady_state(model, hawkmoth.replace(frequency=frequency), warm=previous)
+        assert orbit.predecessor.params == previous.params
+        assert orbit.predecessor.predecessor is None  # one orbit back, not the whole loop
+        alone = steady_state(model, orbit.params,
+                             warm=dataclasses.replace(previous, predecessor=None))
+        assert orbit.metrics().energy_input == pytest.approx(alone.metrics().energy_input,
+                                                             rel=1e-9)
+        if frequency > 20.25:
+            assert (orbit.iterations, alone.iterations) == (2, 3)
+        previous = orbit
+    stiffer = steady_state(model, orbit.params.replace(thorax_stiffness=3000.0), warm=orbit)
+    assert stiffer.predecessor is None
 
 
 def test_non_convergence_raises_with_residual(hawkmoth):
