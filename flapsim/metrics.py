@@ -462,24 +462,30 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
     net = plain["power"] + plain["drag_power"] + plain["damping_power"] \
         + plain["truncation_power"]
     model = batch.model
+    # every peak in one call: each row's arithmetic is its own, so the same numbers
+    signals = dict(x=d["x"], x_low=-d["x"], tip=d["tip"], tip_low=-d["tip"], v=d["v"],
+                   v_low=-d["v"], power=d["power"], aero=d["aero"], aero_low=-d["aero"],
+                   potential=potential, potential_low=-potential, thorax_pe=d["thorax_pe"],
+                   wing_pe=d["wing_pe"], kinetic=d["kinetic"], stored=d["kinetic"] + potential)
+    peak = dict(zip(signals, _peak(np.concatenate(list(signals.values()))).reshape(
+        len(signals), len(batch))))
     columns = dict(
-        thorax_amplitude=(_peak(d["x"]) + _peak(-d["x"])) / 2,
-        wingtip_amplitude=(_peak(d["tip"]) + _peak(-d["tip"])) / 2,
-        peak_thorax_velocity=np.maximum(_peak(d["v"]), _peak(-d["v"])),
+        thorax_amplitude=(peak["x"] + peak["x_low"]) / 2,
+        wingtip_amplitude=(peak["tip"] + peak["tip_low"]) / 2,
+        peak_thorax_velocity=np.maximum(peak["v"], peak["v_low"]),
         energy_input=absolute["power"],
-        peak_power=_peak(d["power"]),
+        peak_power=peak["power"],
         mean_power=plain["power"] / batch.period,
-        peak_aero_force=np.maximum(_peak(d["aero"]), _peak(-d["aero"])),
+        peak_aero_force=np.maximum(peak["aero"], peak["aero_low"]),
         mean_rectified_aero_force=absolute["aero"] / batch.period,
-        potential_energy_max=_peak(potential),
-        potential_energy_min=-_peak(-potential),
-        thorax_potential_energy_max=_peak(d["thorax_pe"]),
-        wing_potential_energy_max=_peak(d["wing_pe"]),
-        kinetic_energy_max=_peak(d["kinetic"]),
+        potential_energy_max=peak["potential"],
+        potential_energy_min=-peak["potential_low"],
+        thorax_potential_energy_max=peak["thorax_pe"],
+        wing_potential_energy_max=peak["wing_pe"],
+        kinetic_energy_max=peak["kinetic"],
         dissipated_energy=-plain["drag_power"],
         thorax_damping_energy=0.0 - plain["damping_power"],  # no damping: 0, not -0
-        energy_balance_residual=np.abs(net) / np.maximum(
-            absolute["power"], _peak(d["kinetic"] + potential)),
+        energy_balance_residual=np.abs(net) / np.maximum(absolute["power"], peak["stored"]),
         thorax_phase_lag=_phase_lag(d["force"], d["x"]),
         wingtip_phase_lag=_phase_lag(d["x"], d["tip"]) if model.n_modes else
         np.full(len(batch), np.nan),
