@@ -12,6 +12,8 @@ def test_python_example_runs():
     namespace = {}
     exec(compile(code, str(README), "exec"), namespace)
     assert namespace["run"].states.shape[0] == 5001  # the transient returns the times asked
+    loop = namespace["previous"]  # the loop's last orbit, from the secant of the two before
+    assert loop.params.frequency == 23.0 and loop.iterations == 2
     assert namespace["ds"]["energy_input"].shape == (81, 2)
     assert len(namespace["studies"]) == 2
 
