@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .collocation.mesh import Mesh
+from .collocation.mesh import Mesh, roll_intervals
 from .orbit import Orbit, velocity_reversals
 from .parameters import Parameters
 
@@ -88,7 +88,7 @@ def half_wave_symmetric(orbit: Orbit) -> bool:
     if np.count_nonzero(np.diff(np.sign(velocity)) != 0) > 2:  # more than two reversals
         return False
     z = orbit.points[:, 0, :]
-    half = np.roll(z, mesh.intervals // 2, axis=0)
+    half = roll_intervals(z, mesh.intervals // 2)
     return bool(np.all(np.abs(z + half) <= 1e-8 * np.abs(z).max(axis=0)))
 
 
@@ -117,7 +117,7 @@ def reversal_interval(velocity: np.ndarray) -> int:
     velocity : ndarray, shape (intervals,)
         The thorax velocity at each interval's first point (m/s).
     """
-    before, after = np.roll(velocity, 1), np.roll(velocity, -1)
+    before, after = roll_intervals(velocity, 1), roll_intervals(velocity, -1)
     candidates = np.nonzero((before > 0) & (after < 0))[0]
     if candidates.size == 0:
         return int(np.argmin(np.abs(velocity)))
@@ -147,7 +147,7 @@ def shifted(mesh: Mesh, points: np.ndarray, shift: float) -> tuple[Mesh, np.ndar
     offset = start - whole / k
     if not 0.0 <= offset < 1.0 / k:  # rounding at the edge
         offset = min(max(offset, 0.0), np.nextafter(1.0 / k, 0.0))
-    return dataclasses.replace(mesh, offset=float(offset)), np.roll(points, whole, axis=0)
+    return dataclasses.replace(mesh, offset=float(offset)), roll_intervals(points, whole)
 
 
 def extrapolate(history, params: Parameters, *, mesh: Mesh | None = None,
@@ -233,9 +233,9 @@ def _from_reversal(used, weights, mesh: Mesh, reversal: float) -> np.ndarray | N
         at = (orbit.velocity_reversal - orbit.mesh.offset) * k
         if abs(at - round(at)) >= ALIGNMENT:
             return None
-        rolled.append(np.roll(orbit.points, -(int(round(at)) % k), axis=0))
+        rolled.append(roll_intervals(orbit.points, -int(round(at))))
     at = int(round((reversal - mesh.offset) * k)) % k
-    return np.roll(sum(w * z for w, z in zip(weights, rolled)), at, axis=0)
+    return roll_intervals(sum(w * z for w, z in zip(weights, rolled)), at)
 
 
 def weights_for(used, params: Parameters) -> list[float]:

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from .collocation.mesh import Mesh, row_derivatives, row_values
+from .collocation.mesh import Mesh, roll_intervals, row_derivatives, row_values
 from .compiled import Batched
 from .dynamics import Model
 from .dynamics import QUANTITIES
@@ -310,7 +310,7 @@ def velocity_reversals(points: np.ndarray, mesh: Mesh, model: Model, *,
         False where it turns from negative to non-negative.
     """
     velocity = points[:, :, model.kink_index]  # (intervals, degree + 1)
-    following = np.roll(velocity[:, 0], -1)
+    following = roll_intervals(velocity[:, 0], -1)
     ends = np.concatenate([velocity, following[:, None]], axis=1)
     down = (ends[:, :-1] > 0) & (ends[:, 1:] <= 0)
     up = (ends[:, :-1] < 0) & (ends[:, 1:] >= 0)

@@ -7,6 +7,7 @@ import pytest
 
 import flapsim
 from flapsim.collocation import Mesh, Status, Transcription
+from flapsim.collocation.mesh import roll_intervals
 
 
 @pytest.fixture(scope="module")
@@ -96,3 +97,13 @@ def test_monodromy_is_kept_on_the_orbit(params):
     error = np.abs(finite - orbit.monodromy) * scale[None, :] / scale[:, None]
     assert error.max() < 1e-4, error.max()
     assert flapsim.steady_state(model, params).monodromy is None  # only when asked
+
+
+def test_roll_intervals_is_np_roll_along_the_intervals():
+    """The solver's cheap renumbering of intervals equals np.roll for every shift."""
+    values = np.random.default_rng(0).random((40, 6, 4))
+    for shift in (-81, -40, -1, 0, 1, 7, 39, 40, 41, 100):
+        np.testing.assert_array_equal(roll_intervals(values, shift),
+                                      np.roll(values, shift, axis=0))
+        np.testing.assert_array_equal(roll_intervals(values[:, 0, 0], shift),
+                                      np.roll(values[:, 0, 0], shift))

@@ -18,7 +18,7 @@ import numpy as np
 from ..options import SCHEMES
 from ..parameters import check_integer
 
-__all__ = ["Mesh", "row_derivatives", "row_values"]
+__all__ = ["Mesh", "roll_intervals", "row_derivatives", "row_values"]
 
 
 @dataclass(frozen=True)
@@ -360,3 +360,20 @@ def row_derivatives(coeffs: np.ndarray) -> np.ndarray:
     """
     coeffs = np.asarray(coeffs)
     return coeffs[:, :-1] * np.arange(coeffs.shape[1] - 1, 0, -1)
+
+
+def roll_intervals(values: np.ndarray, shift: int) -> np.ndarray:
+    """``np.roll(values, shift, axis=0)``: the intervals of a periodic mesh renumbered,
+    interval i moved to i + shift (a new array).  Two slices joined, a few µs less than
+    ``np.roll``, which the solver and the warm starts call several times per orbit.
+
+    Parameters
+    ----------
+    values : ndarray, shape (intervals, ...)
+        Anything per interval, in its unit.
+    shift : int
+        Intervals (any integer; periodic).
+    """
+    values = np.asarray(values)
+    cut = values.shape[0] - shift % values.shape[0]
+    return np.concatenate((values[cut:], values[:cut]))
