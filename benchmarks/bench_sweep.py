@@ -15,7 +15,8 @@ energies are apart on the sampled points.
 
 Then a single study as a user runs it from the command line (issue 12): ``flapsim sweep
 --vary frequency=15:35:81 --vary force_amplitude=1,1.5,2 --both --out b.csv`` (486 orbits)
-and the same with 21 frequencies (126 orbits), each a whole process (best of 2); the
+and the same with 21 frequencies (126 orbits), each a whole process, interleaved, best of
+:data:`CLI_REPEATS` (a whole process varies by ±0.1 s, a third of the difference): the
 difference over the difference in orbits is the cost of one orbit at the margin, start-up
 excluded, set against the CVODES route's time per orbit from the same run.
 """
@@ -44,6 +45,7 @@ STUDIES = (("force_amplitude", (1.0, 1.5, 2.0)),
            ("thorax_stiffness", (2280.0, 2850.0, 3420.0)),
            ("wing_mass", (35e-6, 50e-6, 65e-6)))
 SYSTEMS = ("rigid", "flexible")
+CLI_REPEATS = 5
 
 
 def run_study(route):
@@ -122,28 +124,30 @@ def main():
 
 def cli_study(points: int, directory: Path) -> float:
     """Wall time (s) of one whole ``flapsim sweep`` process over ``points`` frequencies and
-    three force amplitudes, both systems, to CSV (best of 2)."""
+    three force amplitudes, both systems, to CSV."""
     command = [sys.executable, "-m", "flapsim.cli", "sweep", "--vary", f"frequency=15:35:{points}",
                "--vary", "force_amplitude=1,1.5,2", "--both", "--out",
                str(directory / f"b{points}.csv")]
-    best = np.inf
-    for _ in range(2):
-        (directory / f"b{points}.csv").unlink(missing_ok=True)
-        start = time.perf_counter()
-        subprocess.run(command, check=True, capture_output=True)
-        best = min(best, time.perf_counter() - start)
-    return best
+    (directory / f"b{points}.csv").unlink(missing_ok=True)
+    start = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True)
+    return time.perf_counter() - start
 
 
 def cli_margin(per_transient: float) -> None:
     """The command-line study's cost per orbit at the margin, against CVODES's per orbit."""
     with tempfile.TemporaryDirectory() as work:
-        large, small = cli_study(81, Path(work)), cli_study(21, Path(work))
+        runs = [(cli_study(81, Path(work)), cli_study(21, Path(work)))
+                for _ in range(CLI_REPEATS)]
+    large, small = min(r[0] for r in runs), min(r[1] for r in runs)
     margin = (large - small) / (486 - 126)
+    median_margin = (np.median([r[0] for r in runs]) - np.median([r[1] for r in runs])) \
+        / (486 - 126)
     print(f"flapsim sweep (one study, CLI): 486 orbits {large:.2f} s, 126 orbits {small:.2f} s; "
           f"at the margin {margin * 1e3:.3f} ms per orbit, "
           f"{per_transient / margin:.0f}× the CVODES route's {per_transient * 1e3:.1f} ms "
-          f"(target ≥ 100×: {'met' if per_transient / margin >= 100 else 'missed'})")
+          f"(target ≥ 100×: {'met' if per_transient / margin >= 100 else 'missed'}; best of "
+          f"{CLI_REPEATS}; the medians give {per_transient / median_margin:.0f}×)")
 
 
 if __name__ == "__main__":
