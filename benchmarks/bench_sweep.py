@@ -15,10 +15,10 @@ energies are apart on the sampled points.
 
 Then a single study as a user runs it from the command line (issue 12): ``flapsim sweep
 --vary frequency=15:35:81 --vary force_amplitude=1,1.5,2 --both --out b.csv`` (486 orbits)
-and the same with 21 frequencies (126 orbits), each a whole process, interleaved, best of
-:data:`CLI_REPEATS` (a whole process varies by ±0.1 s, a third of the difference): the
-difference over the difference in orbits is the cost of one orbit at the margin, start-up
-excluded, set against the CVODES route's time per orbit from the same run.
+and the same with 21 and 161 frequencies (126 and 966 orbits), each a whole process: the
+slope of wall time against orbits is the cost of one orbit at the margin, start-up excluded,
+set against CVODES transients timed in the same round (the median of :data:`CLI_REPEATS`
+rounds).
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ STUDIES = (("force_amplitude", (1.0, 1.5, 2.0)),
            ("thorax_stiffness", (2280.0, 2850.0, 3420.0)),
            ("wing_mass", (35e-6, 50e-6, 65e-6)))
 SYSTEMS = ("rigid", "flexible")
-CLI_REPEATS = 5
+CLI_REPEATS = 7
+CLI_SIZES = (21, 81, 161)  # frequencies: 126, 486 (the issue's command) and 966 orbits
 
 
 def run_study(route):
@@ -84,7 +85,7 @@ def main():
                                        rtol=1e-9)
     failed = sum(int((ds["failure"] != "").sum()) for ds in datasets)
 
-    transient_times, differences = [], []
+    transient_times, differences, jobs = [], [], []
     base = flapsim.hawkmoth()
     for (name, values), ds in zip(STUDIES, datasets):
         for value in values:
@@ -98,6 +99,7 @@ def main():
                     params = base.replace(**{name: value, "frequency": frequency,
                                              "youngs_modulus": modulus})
                     grid = np.linspace(0, BEATS / frequency, BEATS * 100 + 1)
+                    jobs.append((model, params, grid))
                     start = time.perf_counter()
                     run = simulate(model, params, grid)
                     energy = run.energy_per_wingbeat()
@@ -119,7 +121,7 @@ def main():
     print(f"input energy, CVODES after {BEATS} beats vs orbit on the timed points: "
           f"median {np.median(differences):.1e}, max {np.max(differences):.1e} "
           f"(the transient's distance from steady state)")
-    cli_margin(per_transient)
+    cli_margin(jobs[::len(jobs) // 12])
 
 
 def cli_study(points: int, directory: Path) -> float:
@@ -134,20 +136,35 @@ def cli_study(points: int, directory: Path) -> float:
     return time.perf_counter() - start
 
 
-def cli_margin(per_transient: float) -> None:
-    """The command-line study's cost per orbit at the margin, against CVODES's per orbit."""
+def cli_margin(jobs) -> None:
+    """The command-line study's cost per orbit at the margin, against CVODES's per orbit.
+
+    In each of :data:`CLI_REPEATS` rounds: the slope of wall time against orbits over
+    :data:`CLI_SIZES`, and the mean time of the CVODES transients ``jobs`` (model, params,
+    times), run one after the other, so that the ratio compares the two at one machine speed
+    (over minutes this machine's drifts by ±30 %, and a whole process varies by ±0.3 s, as
+    much as 486 orbits' difference from 126); then the medians."""
+    orbits = np.array([6 * points for points in CLI_SIZES])
+    rounds, ratios = [], []
     with tempfile.TemporaryDirectory() as work:
-        runs = [(cli_study(81, Path(work)), cli_study(21, Path(work)))
-                for _ in range(CLI_REPEATS)]
-    large, small = min(r[0] for r in runs), min(r[1] for r in runs)
-    margin = (large - small) / (486 - 126)
-    median_margin = (np.median([r[0] for r in runs]) - np.median([r[1] for r in runs])) \
-        / (486 - 126)
-    print(f"flapsim sweep (one study, CLI): 486 orbits {large:.2f} s, 126 orbits {small:.2f} s; "
-          f"at the margin {margin * 1e3:.3f} ms per orbit, "
-          f"{per_transient / margin:.0f}× the CVODES route's {per_transient * 1e3:.1f} ms "
-          f"(target ≥ 100×: {'met' if per_transient / margin >= 100 else 'missed'}; best of "
-          f"{CLI_REPEATS}; the medians give {per_transient / median_margin:.0f}×)")
+        for _ in range(CLI_REPEATS):
+            start = time.perf_counter()
+            for model, params, grid in jobs:
+                simulate(model, params, grid).energy_per_wingbeat()
+            per_transient = (time.perf_counter() - start) / len(jobs)
+            times = [cli_study(points, Path(work)) for points in CLI_SIZES]
+            slope = float(np.polyfit(orbits, times, 1)[0])
+            rounds.append(times)
+            ratios.append(per_transient / slope)
+    walls = np.median(rounds, axis=0)
+    ratio = float(np.median(ratios))
+    print("flapsim sweep (one study, CLI): "
+          + ", ".join(f"{n} orbits {t:.2f} s" for n, t in zip(orbits, walls))
+          + f" (medians of {CLI_REPEATS} rounds); at the margin "
+          f"{float(np.median([np.polyfit(orbits, t, 1)[0] for t in rounds])) * 1e3:.3f} ms "
+          f"per orbit, {ratio:.0f}× CVODES ({len(jobs)} transients timed in each round; "
+          f"rounds {min(ratios):.0f}–{max(ratios):.0f}×; target ≥ 100×: "
+          f"{'met' if ratio >= 100 else 'missed'})")
 
 
 if __name__ == "__main__":
