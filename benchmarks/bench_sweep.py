@@ -121,7 +121,11 @@ def main():
     print(f"input energy, CVODES after {BEATS} beats vs orbit on the timed points: "
           f"median {np.median(differences):.1e}, max {np.max(differences):.1e} "
           f"(the transient's distance from steady state)")
-    cli_margin(jobs[::len(jobs) // 12])
+    # a dozen of the timed points, both systems and the whole frequency range, timed again in
+    # every CLI round; scaled by their share of the mean over all the timed points
+    sample = np.linspace(0, len(jobs) - 1, 12).round().astype(int)
+    cli_margin([jobs[i] for i in sample],
+               per_transient / float(np.mean([transient_times[i] for i in sample])))
 
 
 def cli_study(points: int, directory: Path) -> float:
@@ -136,25 +140,27 @@ def cli_study(points: int, directory: Path) -> float:
     return time.perf_counter() - start
 
 
-def cli_margin(jobs) -> None:
+def cli_margin(jobs, scale: float = 1.0) -> None:
     """The command-line study's cost per orbit at the margin, against CVODES's per orbit.
 
     In each of :data:`CLI_REPEATS` rounds: the slope of wall time against orbits over
     :data:`CLI_SIZES`, and the mean time of the CVODES transients ``jobs`` (model, params,
-    times), run one after the other, so that the ratio compares the two at one machine speed
-    (over minutes this machine's drifts by ±30 %, and a whole process varies by ±0.3 s, as
-    much as 486 orbits' difference from 126); then the medians."""
+    times) times ``scale`` (their mean over the study's, from the main measurement), run one
+    after the other, so that the ratio compares the two at one machine speed (over minutes
+    this machine's drifts by ±30 %, and a whole process varies by ±0.3 s, as much as 486
+    orbits' difference from 126); then the medians."""
     orbits = np.array([6 * points for points in CLI_SIZES])
-    rounds, ratios = [], []
+    rounds, ratios, transients = [], [], []
     with tempfile.TemporaryDirectory() as work:
         for _ in range(CLI_REPEATS):
             start = time.perf_counter()
             for model, params, grid in jobs:
                 simulate(model, params, grid).energy_per_wingbeat()
-            per_transient = (time.perf_counter() - start) / len(jobs)
+            per_transient = scale * (time.perf_counter() - start) / len(jobs)
             times = [cli_study(points, Path(work)) for points in CLI_SIZES]
             slope = float(np.polyfit(orbits, times, 1)[0])
             rounds.append(times)
+            transients.append(per_transient)
             ratios.append(per_transient / slope)
     walls = np.median(rounds, axis=0)
     ratio = float(np.median(ratios))
@@ -162,7 +168,8 @@ def cli_margin(jobs) -> None:
           + ", ".join(f"{n} orbits {t:.2f} s" for n, t in zip(orbits, walls))
           + f" (medians of {CLI_REPEATS} rounds); at the margin "
           f"{float(np.median([np.polyfit(orbits, t, 1)[0] for t in rounds])) * 1e3:.3f} ms "
-          f"per orbit, {ratio:.0f}× CVODES ({len(jobs)} transients timed in each round; "
+          f"per orbit, {ratio:.0f}× CVODES's {np.median(transients) * 1e3:.1f} ms ({len(jobs)} "
+          f"transients timed in each round; "
           f"rounds {min(ratios):.0f}–{max(ratios):.0f}×; target ≥ 100×: "
           f"{'met' if ratio >= 100 else 'missed'})")
 
