@@ -463,3 +463,26 @@ def test_steady_wing_options_write_png_and_gif(tmp_path, capsys):
     assert _is_png(png)
     image = Image.open(gif)
     assert image.format == "GIF" and image.n_frames == 48
+
+
+def test_a_branch_of_both_systems_plots_against_its_parameter_from_nc_and_csv(tmp_path):
+    """A continued branch of both systems, from its .nc and its .csv alike: drawn against the
+    frequency (the CSV's header says which parameter was continued), without the energy
+    ratio (the two branches' points are not at the same frequencies), and the rows past
+    the shorter branch's end are not called points without a steady state."""
+    from flapsim.plots.sweeps import plot_sweep, sweep_figure
+
+    for suffix in (".nc", ".csv"):
+        out = tmp_path / f"branch{suffix}"
+        assert main(["sweep", "--vary", "frequency=20:30:11", "--both", "--continuation",
+                     "arclength", "--out", str(out), "--no-progress"]) == 0
+        drawn = plot_sweep(out)
+        assert drawn.x == "frequency" and drawn.failed == 0
+        assert drawn.variables == ("thorax_amplitude", "mean_rectified_aero_force",
+                                   "energy_input")
+        ds = plots.read_sweep(out)
+        lines = [line for ax in sweep_figure(ds).axes for line in ax.get_lines()]
+        frequencies = np.concatenate([line.get_xdata() for line in lines])
+        assert np.nanmin(frequencies) >= 20 - 1e-9 and np.nanmax(frequencies) <= 30 + 1e-9
+        with pytest.raises(ValueError, match="not at the same frequency"):
+            sweep_figure(ds, ["energy_ratio"])

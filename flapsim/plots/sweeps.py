@@ -27,6 +27,7 @@ from ..metrics import UNITS as METRIC_UNITS
 from ..options import SYSTEMS
 from ..parameters import UNITS as PARAMETER_UNITS
 from ..parameters import Parameters
+from ..studies.continued import BEYOND_BRANCH
 from .paper_figures import SYSTEM_LABELS, SYSTEM_STYLES, VALUE_COLOURS, save_figure
 from .style import axis_label, check_figure_path, display_scale, new_figure
 
@@ -134,6 +135,10 @@ def _read_csv(path: Path):
         if unit:
             ds[name].attrs["units"] = unit
     ds.attrs["systems"] = ",".join(systems)
+    for line in text.splitlines():  # a continued branch's header says it, as the .nc's attrs
+        key, equals, value = line.lstrip("# ").partition(" = ")
+        if line.startswith("#") and equals and key in ("continuation", "continued_parameter"):
+            ds.attrs[key] = value.strip()
     return ds
 
 
@@ -150,7 +155,14 @@ def _drawable(ds) -> list[str]:
     systems = list(ds["system"].values)
     names = [str(n) for n, v in ds.data_vars.items() if v.dtype.kind == "f" and
              "system" in v.dims]
-    return names + ([ENERGY_RATIO] if {"rigid", "flexible"} <= set(systems) else [])
+    # a continued branch's points are in branch order, not at shared values: no ratio
+    return names + ([ENERGY_RATIO] if {"rigid", "flexible"} <= set(systems)
+                    and not _branch(ds) else [])
+
+
+def _branch(ds) -> str | None:
+    """The continued parameter of a sweep by arclength continuation, else None."""
+    return ds.attrs.get("continued_parameter") if "point" in ds.dims else None
 
 
 def _check_variables(ds, variables) -> list[str]:
@@ -159,6 +171,11 @@ def _check_variables(ds, variables) -> list[str]:
         return [v for v in SWEEP_VARIABLES if v in drawable]
     variables = [v.strip() for v in variables]
     for name in variables:
+        if name == ENERGY_RATIO and _branch(ds):
+            raise ValueError(f"variable {ENERGY_RATIO!r} divides the systems' energies point "
+                             f"by point, and the points of a continued branch are not at the "
+                             f"same {_branch(ds)}: plot energy_input, or sweep without "
+                             f"--continuation")
         if name == ENERGY_RATIO and name not in drawable:
             raise ValueError(f"variable {ENERGY_RATIO!r} needs both systems, and this sweep has "
                              f"only {', '.join(map(str, ds['system'].values))}: sweep with --both")
@@ -248,7 +265,7 @@ def sweep_figure(ds, variables=None, *, x: str | None = None, title: str | None 
         raise ValueError("not a flapsim sweep: no variable over the swept parameters and "
                          "'system'")
     variables = _check_variables(ds, variables)
-    branch = ds.attrs.get("continued_parameter") if "point" in axes else None
+    branch = _branch(ds)
     if x is None:
         x = branch or ("frequency" if "frequency" in axes else axes[0])
     elif x not in axes and x != branch:
@@ -415,9 +432,11 @@ def plot_sweep(path, *, out=None, variables=None, x: str | None = None) -> Sweep
     figure = sweep_figure(ds, variables, x=x, title=_default_title(ds, path.name))
     drawn = _check_variables(ds, variables)
     axes = _sweep_axes(ds)
-    branch = ds.attrs.get("continued_parameter") if "point" in axes else None
+    branch = _branch(ds)
     x = x or branch or ("frequency" if "frequency" in axes else axes[0])
     curves = 1 if branch else int(np.prod([ds.sizes[a] for a in axes if a != x]))
     save_figure(figure, out)
-    failed = int((ds["failure"].astype(str) != "").sum()) if "failure" in ds else 0
+    # a reason, not a row a branch's CSV leaves out past its end (NaN) or says is past it
+    failed = sum(isinstance(v, str) and v not in ("", BEYOND_BRANCH)
+                 for v in ds["failure"].values.ravel()) if "failure" in ds else 0
     return SweepPlot(out, x, tuple(drawn), curves, failed)

@@ -28,10 +28,13 @@ from ..steady import steady_state
 from .files import check_output, replacing
 from .store import STABLE, metric_fields
 
-__all__ = ["CONTINUATIONS", "continued_sweep"]
+__all__ = ["BEYOND_BRANCH", "CONTINUATIONS", "continued_sweep"]
 
 #: The continuation methods a sweep knows.
 CONTINUATIONS = ("arclength",)
+#: The ``failure`` of the points past the end of a system's branch, shorter than the other's
+#: (not points without a steady state: there are none there).
+BEYOND_BRANCH = "beyond the end of this system's branch"
 
 
 def continued_sweep(axes, *, base, systems, n_modes, formulation, forcing=None, mesh=None,
@@ -98,7 +101,7 @@ def continued_sweep(axes, *, base, systems, n_modes, formulation, forcing=None, 
     for s, (system, branch) in enumerate(zip(systems, branches)):
         n = len(branch.orbits)
         arc[:n, s], value[:n, s] = branch.arclength, branch.values
-        failure[n:, s] = "beyond the end of this system's branch"
+        failure[n:, s] = BEYOND_BRANCH
         source[:n, s] = branch.sources
         for i, m in enumerate(metrics_of(branch.orbits)):
             if branch.sources[i] == "rejected":
