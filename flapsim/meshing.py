@@ -160,7 +160,9 @@ def extrapolate(history, params: Parameters, *, mesh: Mesh | None = None,
         Earlier orbits of a continuation in frequency, oldest first (at least one).  The
         start is the polynomial in frequency through the last ones (at most
         :data:`EXTRAPOLATION_ORDER` + 1, at distinct frequencies), states and stroke
-        reversal alike: with one orbit, that orbit.
+        reversal alike: with one orbit, that orbit.  On uniform meshes of one shape with a
+        point on each reversal the states are taken point by point counted from the
+        reversal; otherwise each orbit is resampled in normalised time.
     params : Parameters
         Where the next orbit is sought (SI).
     mesh : Mesh, optional

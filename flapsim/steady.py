@@ -95,7 +95,9 @@ def steady_state(model: Model, params: Parameters, *, forcing: Forcing | None = 
         its intervals, so its points stay points), else 40 intervals of degree 5.
     warm : Orbit, optional
         A previous orbit of ``model`` to start Newton from (any mesh, any frequency: it is
-        resampled in normalised time).  Default: start from rest.
+        resampled in normalised time).  If ``warm`` was itself found from a warm start that
+        differs from it in frequency alone (``warm.predecessor``), and ``params`` differ
+        from it in frequency alone, the start is the secant through both.  Default: start from rest.
     tolerance : float
         Largest accepted scaled residual (> 0, dimensionless; see :func:`state_scale`).
     energy_tolerance : float
