@@ -123,26 +123,36 @@ def test_a_cluster_gives_the_in_process_numbers_to_the_bit(cluster, reference, t
 
 def test_a_worker_killed_mid_sweep(cluster, reference, tmp_path, monkeypatch):
     """SIGKILL to a worker process busy with a segment: the scheduler solves that segment
-    again elsewhere, the sweep completes, and its output equals the uninterrupted run's."""
+    again elsewhere, the sweep completes, and its output equals the uninterrupted run's.
+
+    The kill follows the first segment of many steps to be sent, once the scheduler has it
+    processing on a worker (a few ms; it runs for ~0.1 s): waiting for a worker that is busy
+    when a reply comes back missed, once the segments had grown short enough to end
+    together."""
     local, client = cluster
     client.wait_for_workers(2, timeout=60)
     pids = client.run(os.getpid)
     killed = []
-    receive = cluster_module.DaskPool.receive
+    submit = cluster_module.DaskPool.submit
 
-    def kill_one(self):
-        reply = receive(self)
-        if not killed and self.busy:
-            busy = [w for w, keys in client.processing().items() if keys]
-            if busy:
-                os.kill(pids[busy[0]], signal.SIGKILL)
-                killed.append(pids[busy[0]])
-        return reply
+    def kill_one(self, job, payload):
+        submit(self, job, payload)
+        if killed or payload[1] < 8:  # the first segments are one step long
+            return
+        key = next(reversed(self.busy))  # the segment just sent
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline:
+            on = [w for w, keys in client.processing().items() if key in keys]
+            if on:
+                os.kill(pids[on[0]], signal.SIGKILL)
+                killed.append(pids[on[0]])
+                return
+            time.sleep(0.001)
 
-    monkeypatch.setattr(cluster_module.DaskPool, "receive", kill_one)
+    monkeypatch.setattr(cluster_module.DaskPool, "submit", kill_one)
     out = tmp_path / "x.csv"
     result = sweep(AXES, scheduler=client, out=out, progress=False)
-    assert killed, "no worker was busy to be killed"
+    assert killed, "no segment of many steps was seen processing on a worker"
     assert killed[0] not in client.run(os.getpid).values()
     assert_same(result, reference)
 
