@@ -42,6 +42,7 @@ class StaleGeneratedCodeError(RuntimeError):
     edited by hand since."""
 
 
+#: How a generated module's line holding the hash of its body begins.
 BODY_HASH_PREFIX = "# body sha256:"
 
 

@@ -23,13 +23,15 @@ __all__ = ["ALIGNMENT", "DEFAULT_MESH", "EXTRAPOLATION_ORDER", "SEGMENTATION", "
            "half_wave_symmetric", "mesh_distance", "point_distance", "reversal_interval",
            "same_grid", "segmented_mesh", "shifted", "weights_for"]
 
+#: The mesh a steady state starts on: 40 intervals of degree 5, Legendre points.
 DEFAULT_MESH = Mesh()
-ALIGNMENT = 1e-3  # intervals; a mesh point this close to the reversal costs E_in ~1e-9
-# intervals: a reversal farther than this from every mesh point gets a segmented mesh (a
-# symmetric stroke's second reversal sits within ALIGNMENT of one when the first does)
+#: Intervals: a mesh point this close to the thorax velocity reversal costs E_in ~1e-9.
+ALIGNMENT = 1e-3
+#: Intervals: a reversal farther than this from every mesh point gets a segmented mesh (a
+#: symmetric stroke's second reversal sits within ALIGNMENT of one when the first does).
 SEGMENTATION = 10 * ALIGNMENT
-# along a continuation, the secant through the last two orbits; quadratic (2) saves only 5 %
-# of the Newton iterations of the Section 3.4 study (3,911 against 4,101 for 1,977 solves)
+#: Along a continuation, the secant through the last two orbits; quadratic (2) saves only 5 %
+#: of the Newton iterations of the Section 3.4 study (3,911 against 4,101 for 1,977 solves).
 EXTRAPOLATION_ORDER = 1
 
 

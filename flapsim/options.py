@@ -22,6 +22,7 @@ FORMULATIONS: dict[str, dict[str, str]] = {
     "paper": {"inertia": "first_order", "drag": "linearised", "thorax_drag": "rigid"},
     "exact": {"inertia": "exact", "drag": "quadrature", "thorax_drag": "full"},
 }
+#: The formulation used unless one is asked for.
 DEFAULT_FORMULATION = "paper"
 #: Wing modes the shipped generated code covers: N = 0 (rigid wings) to MAX_MODES.
 MAX_MODES = 4
@@ -33,11 +34,13 @@ MODE_RULE_FACTOR = 10.0
 AUTO_MODES = "auto"
 #: The two drive trains the paper compares: rigid wings (RWS, 0 modes) and flexible (FWS).
 SYSTEMS = ("rigid", "flexible")
+#: The paper's abbreviations of the two systems.
 SYSTEM_LABELS = {"rigid": "RWS", "flexible": "FWS"}
 #: What a change of wing mass holds fixed: the wing's Young's modulus (``"modulus"``: the
 #: material stays, the isolated wing's frequency moves) or its first natural frequency
 #: (``"frequency"``: E is re-tuned).
 WING_MASS_POLICIES = ("modulus", "frequency")
+#: The wing-mass policy used unless one is asked for.
 DEFAULT_WING_MASS_POLICY = "modulus"
 #: Collocation points on each mesh interval.
 SCHEMES = ("legendre", "radau")

@@ -38,9 +38,12 @@ __all__ = ["DEFAULT_MESH", "ENERGY_TOLERANCE", "EXTRAPOLATION_ORDER", "MAX_INTER
            "Solution", "Status", "SteadyStateError", "TOLERANCE", "extrapolate", "solve_many",
            "state_scale", "steady_state", "transcription"]
 
-TOLERANCE = 1e-9  # on the scaled residual: states in units of their typical size
-ENERGY_TOLERANCE = 1e-6  # on the energy balance: net work over a period / input energy
-MAX_INTERVALS = 640  # the finest mesh steady_state refines to by default
+#: Largest accepted scaled residual: states in units of their typical size.
+TOLERANCE = 1e-9
+#: Largest accepted energy balance: net work over a period / input energy.
+ENERGY_TOLERANCE = 1e-6
+#: Intervals of the finest mesh steady_state refines to by default.
+MAX_INTERVALS = 640
 _DEFAULT_FORCING = SineForce()
 _TRANSIENT_BEATS = (30, 120, 300)  # a CVODES start runs until it settles, or this long
 

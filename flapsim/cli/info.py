@@ -10,7 +10,7 @@ from .common import add_parameter_options, count, parameters_of
 
 __all__ = ["WING_ELEMENTS", "add_parsers", "modes", "params"]
 
-# finite elements of the wing model `flapsim modes` uses (flapsim.model's default)
+#: Finite elements of the wing model ``flapsim modes`` uses (flapsim.model's default).
 WING_ELEMENTS = 100
 
 

@@ -25,7 +25,8 @@ from .transcription import Transcription
 __all__ = ["ABSTOL", "Border", "Derivatives", "Inputs", "MovingMesh", "NewtonResult",
            "PhaseCondition", "Status", "bordered_solve", "newton_solve"]
 
-ABSTOL = 1e-11  # max |scaled residual| Newton stops at by default
+#: The largest scaled residual (dimensionless) at which Newton stops, by default.
+ABSTOL = 1e-11
 
 
 class Status(enum.IntEnum):

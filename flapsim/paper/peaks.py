@@ -26,6 +26,7 @@ __all__ = ["EXTENSION_LIMITS", "MEASURED_VELOCITY", "PEAK_VARIABLES", "VELOCITY"
 #: ``peak_thorax_velocity`` (:data:`MEASURED_VELOCITY`) where it has one, else the
 #: first-harmonic estimate 2πf·X from the displacement amplitude X.
 VELOCITY = "thorax_velocity_estimate"
+#: The sweep's variable of the peak thorax velocity taken from the orbit itself.
 MEASURED_VELOCITY = "peak_thorax_velocity"
 #: Curves whose peak frequency the claims read, and :func:`locate_peaks` follows beyond the
 #: grid's edges.

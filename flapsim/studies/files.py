@@ -25,6 +25,7 @@ from pathlib import Path
 __all__ = ["LOCK_SUFFIX", "OutputInUseError", "OutputLock", "check_output", "lock_path",
            "replacing", "temporary_path"]
 
+#: Appended to the output's name: the lock file that keeps a second process off it.
 LOCK_SUFFIX = ".lock"
 # <name>.<pid>.<8 hex digits>.tmp: unique per process and per call
 _TEMPORARY = re.compile(r"\.(\d+)\.[0-9a-f]{8}\.tmp")

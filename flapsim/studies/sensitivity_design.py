@@ -43,8 +43,9 @@ METHODS = ("sobol", "morris")
 ENERGY_RATIO = "energy_ratio"
 #: Metrics analysed by default.
 DEFAULT_METRICS = ("energy_input:flexible", "energy_input:rigid", ENERGY_RATIO)
-#: Bootstrap resamples of SALib's confidence intervals, and their level.
+#: Bootstrap resamples of SALib's confidence intervals.
 RESAMPLES = 100
+#: The level of SALib's bootstrap confidence intervals.
 CONF_LEVEL = 0.95
 #: Levels of the Morris grid.
 MORRIS_LEVELS = 4

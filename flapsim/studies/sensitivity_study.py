@@ -52,9 +52,10 @@ __all__ = ["CHECKPOINT_VERSION", "SOBOL_COLUMNS", "MORRIS_COLUMNS", "sensitivity
 
 #: Format of a sensitivity study's checkpoint (its header's ``flapsim_sensitivity``).
 CHECKPOINT_VERSION = 1
-#: The CSV's columns, one row per metric and parameter.
+#: The CSV columns of a Sobol' study, one row per metric and parameter.
 SOBOL_COLUMNS = ("metric", "parameter", "first_order", "first_order_conf", "total",
                  "total_conf", "base_samples")
+#: The CSV columns of a Morris study, in order.
 MORRIS_COLUMNS = ("metric", "parameter", "mu_star", "mu_star_conf", "mu", "sigma",
                   "base_samples")
 _BASELINE = (-1,)  # the index of the baseline orbit each task starts from

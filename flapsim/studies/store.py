@@ -43,10 +43,12 @@ __all__ = ["CHECKSUM_KEY", "Checkpoint", "FORMATS", "OUTSIDE_MODEL_RANGE", "RECO
 
 #: Output formats by file extension.
 FORMATS = (".nc", ".csv")
+#: Appended to the output's name: the checkpoint of the points solved so far.
 SIDECAR_SUFFIX = ".partial.jsonl"
 #: The keys every checkpoint record has (a point solved in a continuation run also has
-#: ``orbit``), and the one holding its checksum.
+#: ``orbit``).
 RECORD_KEYS = ("index", "system", "metrics", "failure")
+#: The record key holding its checksum.
 CHECKSUM_KEY = "sha256"
 #: The variable (and CSV column) naming the thresholds of :mod:`flapsim.validity` a point
 #: exceeds.
