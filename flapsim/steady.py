@@ -172,24 +172,24 @@ def _history(warm: Orbit, params: Parameters, forcing) -> list[Orbit]:
     in frequency alone (a user's loop over frequency gets the continuation's secant, and
     Newton takes 2 iterations instead of 3)."""
     before = warm.predecessor
-    if before is None or (forcing is not warm.forcing and forcing != warm.forcing) \
-            or not _frequency_apart(warm, params):
-        return [warm]
-    return [before, warm]
+    return [before, warm] if before is not None and _in_frequency_alone(warm, params, forcing) \
+        else [warm]
 
 
 def _continued(orbit: Orbit, warm: Orbit | None) -> Orbit:
     """``orbit``, remembering ``warm`` (without its own predecessor) as its predecessor when
     the two differ in frequency alone."""
-    if warm is None or warm.forcing != orbit.forcing or warm.model is not orbit.model \
-            or not _frequency_apart(warm, orbit.params):
+    if warm is None or warm.model is not orbit.model or \
+            not _in_frequency_alone(warm, orbit.params, orbit.forcing):
         return orbit
     return dataclasses.replace(orbit, predecessor=dataclasses.replace(warm, predecessor=None))
 
 
-def _frequency_apart(orbit: Orbit, params: Parameters) -> bool:
-    return params.frequency != orbit.params.frequency and \
-        params.replace(frequency=orbit.params.frequency) == orbit.params
+def _in_frequency_alone(orbit: Orbit, params: Parameters, forcing) -> bool:
+    """Whether ``params`` and ``forcing`` differ from ``orbit``'s in the frequency alone."""
+    return (forcing is orbit.forcing or forcing == orbit.forcing) \
+        and params.frequency != orbit.params.frequency \
+        and params.replace(frequency=orbit.params.frequency) == orbit.params
 
 
 def _refinements(mesh: Mesh, max_intervals: int):
