@@ -48,7 +48,8 @@ from .forcing import sample_forces
 from .orbit import Orbit
 from .solve import state_scale, transcription
 
-__all__ = ["METHOD", "Floquet", "cvodes_monodromy", "floquet_of", "floquet_of_maps", "interval_maps"]
+__all__ = ["METHOD", "Floquet", "cvodes_monodromy", "floquet_of", "floquet_of_maps", "interval_maps",
+           "monodromy_of"]
 
 #: The method's name, as outputs record it.
 METHOD = "FloquetQaD: eigenvalues of the product of the collocation interval maps"
@@ -156,6 +157,24 @@ def interval_maps(orbits, meshes=None) -> list[np.ndarray]:
         for i, maps in zip(rows, transfer):
             out[i] = maps
     return out
+
+
+def monodromy_of(orbits) -> list[np.ndarray]:
+    """Each orbit's discrete monodromy matrix ``T_k … T_1``, the product of its interval maps
+    (:func:`interval_maps`), without the multipliers' rounding bounds that
+    :func:`floquet_of` adds.
+
+    Parameters
+    ----------
+    orbits : sequence of Orbit
+        Periodic orbits (any models and meshes).
+
+    Returns
+    -------
+    list of ndarray, shape (n_states, n_states)
+        Dimensionless, in units of the state scale (its eigenvalues are the multipliers).
+    """
+    return [_prefix_products(maps[None])[0, -1] for maps in interval_maps(orbits)]
 
 
 def floquet_of(orbits) -> list[Floquet]:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .dynamics import QUANTITIES
-from .floquet import interval_maps
+from .floquet import monodromy_of
 from .forcing import FourierForce, SineForce, sample_forces
 from .options import FORMULATIONS
 from .orbit import Orbit
@@ -500,21 +500,14 @@ def _metrics_of_batch(orbits) -> list[Metrics]:
 
 def _largest_multipliers(orbits) -> np.ndarray:
     """Each orbit's largest Floquet multiplier |μ|: from the monodromy matrix its solver
-    formed from Newton's last Jacobian (a sweep's orbits), else from the product of its
-    interval maps (:func:`~flapsim.floquet.interval_maps`; the multipliers' rounding bounds
-    that :func:`~flapsim.floquet.floquet_of` adds would take as long again)."""
-    out = np.empty(len(orbits))
-    formed = [i for i, o in enumerate(orbits) if o.monodromy is not None]
-    if formed:
-        mu = np.linalg.eigvals(np.stack([orbits[i].monodromy for i in formed]))
-        out[formed] = np.abs(mu).max(axis=1)
-    rest = [i for i, o in enumerate(orbits) if o.monodromy is None]
-    for i, maps in zip(rest, interval_maps([orbits[i] for i in rest])):
-        product = maps[0]
-        for later in maps[1:]:  # T_k … T_1
-            product = later @ product
-        out[i] = np.abs(np.linalg.eigvals(product)).max()
-    return out
+    formed from Newton's last Jacobian (a sweep's orbits), else from
+    :func:`~flapsim.floquet.monodromy_of` (the rounding bounds of
+    :func:`~flapsim.floquet.floquet_of` would take as long again)."""
+    matrices = [o.monodromy for o in orbits]
+    rest = [i for i, m in enumerate(matrices) if m is None]
+    for i, m in zip(rest, monodromy_of([orbits[i] for i in rest])):
+        matrices[i] = m
+    return np.abs(np.linalg.eigvals(np.stack(matrices))).max(axis=1)
 
 
 def _check_orbit(value, name: str) -> None:

@@ -10,7 +10,8 @@ from scipy.optimize import linear_sum_assignment
 
 import flapsim
 from flapsim.cli import main
-from flapsim.floquet import Floquet, cvodes_monodromy, floquet_of, floquet_of_maps, interval_maps
+from flapsim.floquet import (Floquet, cvodes_monodromy, floquet_of, floquet_of_maps, interval_maps,
+                             monodromy_of)
 
 
 def _matched(a, b):
@@ -74,7 +75,7 @@ def test_closed_form_product_of_rotations():
 
 def test_interval_maps_multiply_to_the_newton_monodromy():
     """The maps' product, taken back to SI states, is the orbit's monodromy matrix that
-    Newton forms (Orbit.monodromy), to rounding."""
+    Newton forms (Orbit.monodromy), to rounding; so is :func:`monodromy_of`'s."""
     model = flapsim.model(1)
     params = flapsim.hawkmoth()
     orbit = flapsim.steady_state(model, params, monodromy=True)
@@ -85,6 +86,8 @@ def test_interval_maps_multiply_to_the_newton_monodromy():
     scale = flapsim.state_scale(model, params)
     scaled = orbit.monodromy * scale[None, :] / scale[:, None]  # SI back to scaled states
     assert np.abs(product - scaled).max() < 1e-12 * np.abs(scaled).max()
+    (formed,) = monodromy_of([orbit])
+    assert np.abs(formed - scaled).max() < 1e-12 * np.abs(scaled).max()
 
 
 def test_steady_json_and_table_report_the_multipliers(capsys):
