@@ -4,7 +4,6 @@ the client killed and the sweep resumed, and one line for a scheduler that is no
 
 from __future__ import annotations
 
-import json
 import os
 import pickletools
 import signal
@@ -23,6 +22,7 @@ distributed = pytest.importorskip("distributed")
 from flapsim.cli import main  # noqa: E402
 from flapsim.studies import Axis, SchedulerError, SweepInterrupted, parse_axis, sweep  # noqa: E402
 from flapsim.studies import cluster as cluster_module  # noqa: E402
+from processes import saved_lines, wait_for  # noqa: E402
 from solver_trace import UNTRACE, trace_source  # noqa: E402
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
@@ -71,22 +71,8 @@ def only_plain_data(value) -> bool:
     return not any(op.name in named for op, _, _ in pickletools.genops(pickle.dumps(value)))
 
 
-def saved_lines(partial: Path) -> list[dict]:
-    try:
-        lines = partial.read_text().splitlines()[1:]
-    except FileNotFoundError:
-        return []
-    return [json.loads(line) for line in lines if line.endswith("}")]
 
 
-def wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.01)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
 def test_a_cluster_gives_the_in_process_numbers_to_the_bit(cluster, reference, tmp_path,

@@ -4,7 +4,6 @@ of it changes a number."""
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import signal
@@ -19,6 +18,7 @@ import xarray as xr
 
 from flapsim.studies import Axis, SweepInterrupted, execute, parse_axis, sweep
 from flapsim.studies import store as store_module
+from processes import alive, children, saved_lines, wait_for
 from solver_trace import trace_source
 
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
@@ -43,44 +43,12 @@ def traced(log, out, *, session=True):
                             stderr=subprocess.PIPE, text=True, start_new_session=session)
 
 
-def saved_lines(partial: Path) -> list[dict]:
-    try:
-        lines = partial.read_text().splitlines()[1:]
-    except FileNotFoundError:
-        return []
-    return [json.loads(line) for line in lines if line.endswith("}")]
 
 
-def wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.01)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-def children(pid: int) -> list[int]:
-    found = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                text = Path(f"/proc/{entry}/stat").read_text()
-            except OSError:
-                continue
-            fields = text[text.rindex(")") + 2:].split()
-            if int(fields[1]) == pid and fields[0] != "Z":
-                found.append(int(entry))
-    return found
 
 
-def alive(pid: int) -> bool:
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return text[text.rindex(")") + 2:].split()[0] != "Z"
 
 
 def interrupt(process, partial, *, group):

@@ -12,6 +12,8 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
+from processes import alive, children, wait_for
+
 pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
                                 reason="finds processes through /proc")
 
@@ -22,40 +24,12 @@ def run(*args):
     return subprocess.run([*PYTHON, *args], capture_output=True, text=True, timeout=300)
 
 
-def wait_for(condition, timeout, what):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = condition()
-        if value:
-            return value
-        time.sleep(0.01)
-    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-def children(pid: int) -> list[int]:
-    """Processes whose parent is ``pid`` (a scan of /proc/*/stat), zombies left out."""
-    found = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            state = stat(int(entry))
-            if state is not None and state[1] == pid and state[0] != "Z":
-                found.append(int(entry))
-    return found
 
 
-def stat(pid: int):
-    """(state, parent pid) of ``pid``, or None if it is gone."""
-    try:
-        text = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return None
-    fields = text[text.rindex(")") + 2:].split()
-    return fields[0], int(fields[1])
 
 
-def alive(pid: int) -> bool:
-    state = stat(pid)
-    return state is not None and state[0] != "Z"
 
 
 def cmdline(pid: int) -> bytes:
