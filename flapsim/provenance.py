@@ -26,7 +26,8 @@ from pathlib import Path
 
 from .parameters import UNITS, Parameters
 
-__all__ = ["COMMENT", "VERSION", "changed_parameters", "comment_lines", "package_version",
+__all__ = ["COMMENT", "VERSION", "changed_parameters", "comment_lines", "comment_settings",
+           "package_version",
            "parameter_settings", "UNSET_DEFAULTS"]
 
 #: What starts a comment line of a CSV file flapsim writes.
@@ -86,6 +87,29 @@ def comment_lines(title: str, settings, columns) -> list[str]:
         shown = "text" if unit == "" else "dimensionless" if unit == "1" else unit
         lines.append(f"{COMMENT} column {name} [{shown}]: {one_line(description)}")
     return lines
+
+
+def comment_settings(lines) -> dict[str, str]:
+    """The settings :func:`comment_lines` wrote, read back: ``name = value`` comment lines
+    (neither the title nor the column lines).
+
+    Parameters
+    ----------
+    lines : iterable of str
+        A file's lines; those not starting with :data:`COMMENT` are passed over.
+
+    Returns
+    -------
+    dict of str to str
+        Each setting's value as text, by name.
+    """
+    out = {}
+    for line in lines:
+        if line.startswith(COMMENT):
+            name, equals, value = line[len(COMMENT):].strip().partition(" = ")
+            if equals and not name.startswith("column ") and not name.startswith("flapsim "):
+                out[name] = value.strip()
+    return out
 
 
 def changed_parameters(params: Parameters) -> list[str]:

@@ -214,3 +214,16 @@ def test_a_parameter_unset_by_default_says_what_unset_means():
     assert lines["parameter hinge_stiffness"].endswith(
         "(set; by default unset: the static transmission)")
     assert lines["parameter youngs_modulus"].endswith("(set; by default tuned to wing_frequency)")
+
+
+def test_comment_settings_reads_back_what_comment_lines_wrote():
+    """The settings of a CSV's comment header come back by name, values as written (a
+    parameter's unit included); the title and the column lines are not settings, though a
+    column's description may hold " = "."""
+    from flapsim.provenance import comment_lines, comment_settings
+
+    settings = [("formulation", "paper"), ("continued_parameter", "frequency"),
+                ("parameter wing_mass", "5e-05 [kg]")]
+    lines = comment_lines("a title = not a setting", settings,
+                          [("energy_ratio", "1", "E_flexible / E_rigid = the saving's measure")])
+    assert comment_settings(["point,system", *lines, "0,rigid"]) == dict(settings)

@@ -27,6 +27,7 @@ from ..metrics import UNITS as METRIC_UNITS
 from ..options import SYSTEMS
 from ..parameters import UNITS as PARAMETER_UNITS
 from ..parameters import Parameters
+from ..provenance import comment_settings
 from ..studies.continued import BEYOND_BRANCH
 from .paper_figures import SYSTEM_LABELS, SYSTEM_STYLES, VALUE_COLOURS, save_figure
 from .style import axis_label, check_figure_path, display_scale, new_figure
@@ -135,10 +136,9 @@ def _read_csv(path: Path):
         if unit:
             ds[name].attrs["units"] = unit
     ds.attrs["systems"] = ",".join(systems)
-    for line in text.splitlines():  # a continued branch's header says it, as the .nc's attrs
-        key, equals, value = line.lstrip("# ").partition(" = ")
-        if line.startswith("#") and equals and key in ("continuation", "continued_parameter"):
-            ds.attrs[key] = value.strip()
+    settings = comment_settings(text.splitlines())  # a continued branch's, as the .nc's attrs
+    ds.attrs.update({key: settings[key] for key in ("continuation", "continued_parameter")
+                     if key in settings})
     return ds
 
 
