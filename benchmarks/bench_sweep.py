@@ -150,7 +150,7 @@ def cli_margin(jobs, scale: float = 1.0) -> None:
     this machine's drifts by ±30 %, and a whole process varies by ±0.3 s, as much as 486
     orbits' difference from 126); then the medians."""
     orbits = np.array([6 * points for points in CLI_SIZES])
-    rounds, ratios, transients = [], [], []
+    rounds, slopes, ratios, transients = [], [], [], []
     with tempfile.TemporaryDirectory() as work:
         for _ in range(CLI_REPEATS):
             start = time.perf_counter()
@@ -160,6 +160,7 @@ def cli_margin(jobs, scale: float = 1.0) -> None:
             times = [cli_study(points, Path(work)) for points in CLI_SIZES]
             slope = float(np.polyfit(orbits, times, 1)[0])
             rounds.append(times)
+            slopes.append(slope)
             transients.append(per_transient)
             ratios.append(per_transient / slope)
     walls = np.median(rounds, axis=0)
@@ -167,7 +168,7 @@ def cli_margin(jobs, scale: float = 1.0) -> None:
     print("flapsim sweep (one study, CLI): "
           + ", ".join(f"{n} orbits {t:.2f} s" for n, t in zip(orbits, walls))
           + f" (medians of {CLI_REPEATS} rounds); at the margin "
-          f"{float(np.median([np.polyfit(orbits, t, 1)[0] for t in rounds])) * 1e3:.3f} ms "
+          f"{np.median(slopes) * 1e3:.3f} ms "
           f"per orbit, {ratio:.0f}× CVODES's {np.median(transients) * 1e3:.1f} ms ({len(jobs)} "
           f"transients timed in each round; "
           f"rounds {min(ratios):.0f}–{max(ratios):.0f}×; target ≥ 100×: "
