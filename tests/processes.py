@@ -1,6 +1,7 @@
-"""What the tests that run sweeps as real processes share (tests/test_sweep_processes.py,
-tests/test_sweep_interrupt.py, tests/test_dask.py): waiting for a condition, the points a
-checkpoint holds, and the processes /proc shows."""
+"""What the tests that run flapsim as real processes share (tests/test_sweep_processes.py,
+tests/test_sweep_interrupt.py, tests/test_dask.py; tests/test_explore_browser.py waits with
+it too): waiting for a condition, the points a checkpoint holds, and the processes /proc
+shows."""
 
 from __future__ import annotations
 

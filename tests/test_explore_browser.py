@@ -32,6 +32,7 @@ import pytest
 
 from flapsim.explore.shown import DIGITS
 from flapsim.parameters import Parameters
+from processes import wait_for
 
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
 REQUIRED = bool(os.environ.get("FLAPSIM_REQUIRE_BROWSER"))
@@ -120,13 +121,7 @@ def browser(server, tmp_path_factory):
 
 def wait(predicate, timeout=20.0, what="the page"):
     """Poll ``predicate`` until it returns something true; fail after ``timeout`` s."""
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.02)
-    pytest.fail(f"timed out waiting for {what}")
+    return wait_for(predicate, timeout, what)
 
 
 def open_page(browser, url):
